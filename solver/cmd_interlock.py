@@ -22,8 +22,8 @@ def configure(p):
                    help="interlocking model: generalized (Tang et al. 2019) or recursive (Song et al. 2012)")
     p.add_argument("--method", choices=("auto", "exact", "tree"), default="auto",
                    help="search: exact (SAT), tree (the paper's construction tree), or auto "
-                        "(exact for --equal, --model recursive and shapes up to 512 voxels)")
-    p.add_argument("--seed", type=int, default=0, help="random seed; the same seed gives the same puzzle")
+                        "(exact for --equal, --model recursive and shapes up to 64 voxels)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0); the same seed gives the same puzzle")
     p.add_argument("--time-limit", type=float, default=600.0, metavar="SEC",
                    help="seconds for the search before giving up (exit 1)")
     p.add_argument("--resolution", "-r", type=int, default=16, metavar="N",

@@ -33,9 +33,11 @@ from .grid import DIR_NAMES
 MODELS = ("generalized", "recursive")
 METHODS = ("auto", "exact", "tree")
 # Above this many voxels `auto` uses the tree for generalized interlocking
-# without --equal: the exact formula grows with voxels x (piece size) for
-# connectivity and voxels x pieces^2 for blocking (docs/interlock.md).
-EXACT_AUTO_MAX_VOXELS = 512
+# without --equal: measured on 5^3 (m = 8) and 6^3 (m = 10) cubes, the tree
+# finds puzzles in 20-30 s where the exact search found none in 90 s (its
+# formula grows with voxels x piece size and voxels x pieces^2).
+EXACT_AUTO_MAX_VOXELS = 64
+EQUAL_FIRST_CONFLICTS = 200_000   # exact search without --equal: equal sizes first (about 30 s)
 
 
 @dataclass
@@ -128,8 +130,7 @@ def interlock(occ: np.ndarray, req: Request, progress=None) -> Result:
             if progress:
                 progress(f"exact search: {conflicts} conflicts", None)
         try:
-            labels, dirs, stats = interlock_sat.solve(occ, req.pieces, lo, hi, req.model, req.seed,
-                                                      req.time_limit, on_chunk)
+            labels, dirs, stats = _exact(occ, req, lo, hi, voxels, on_chunk, report)
         except (interlock_sat.ExactTimeLimit, interlock_sat.Infeasible) as exc:
             report["search"] = exc.stats.to_dict()
             why = "time" if isinstance(exc, interlock_sat.ExactTimeLimit) else "infeasible"
@@ -150,6 +151,33 @@ def interlock(occ: np.ndarray, req: Request, progress=None) -> Result:
     seconds = time.perf_counter() - t0
     report["seconds"] = round(seconds, 3)
     return Result(labels, dirs, method, report, seconds=seconds)
+
+
+def _exact(occ, req: Request, lo: int, hi: int, voxels: int, on_chunk, report: dict):
+    """The exact search. Without --equal it first tries equal sizes (a subset
+    of the allowed band whose formula is smaller and, measured on the 4^3
+    cube, solved several times faster) for EQUAL_FIRST_CONFLICTS conflicts,
+    then the whole band in the time left. The switch depends on conflicts,
+    not on the clock, so the result does not depend on the time limit."""
+    from . import interlock_sat
+    t0 = time.perf_counter()
+    if not req.equal:
+        qlo, qhi = size_bounds(voxels, req.pieces, True)
+        try:
+            out = interlock_sat.solve(occ, req.pieces, qlo, qhi, req.model, req.seed, req.time_limit,
+                                      on_chunk, max_conflicts=EQUAL_FIRST_CONFLICTS)
+            report["stage"] = "equal sizes first"
+            return out
+        except interlock_sat.ExactBudget as exc:
+            report["equal_first"] = exc.stats.to_dict()
+        except interlock_sat.Infeasible as exc:
+            report["equal_first"] = dict(exc.stats.to_dict(), infeasible=True)
+        report["stage"] = "whole size band"
+    left = req.time_limit - (time.perf_counter() - t0)
+    if left <= 0:
+        from .interlock_sat import ExactStats, ExactTimeLimit
+        raise ExactTimeLimit(ExactStats())
+    return interlock_sat.solve(occ, req.pieces, lo, hi, req.model, req.seed, left, on_chunk)
 
 
 def to_puzzle(shape, labels: np.ndarray, dirs: list[int], voxel_size_mm: float, meta: dict):

@@ -35,22 +35,24 @@ Constraints:
   negation, "every piece is reachable from piece m" in each union suffices;
   reachability is encoded in layers (a piece reached within k + 1 steps was
   reached within k steps or has a reached predecessor), m - 1 layers;
-- recursive interlocking (Song et al. 2012): for every intermediate assembly
-  [i, ..., m] with three or more pieces, every piece but the key i reaches
-  every other such piece in every G[d] restricted to the assembly (the test
-  of solver.blocking.interlocking_key, encoded as reachability from piece m
-  in each of the six directions), and the key is blocked along every
-  direction but its removal direction (so each intermediate assembly is also
-  generalized interlocking, and the whole puzzle passes `dissect verify`).
+- recursive interlocking (Song et al. 2012): every intermediate assembly
+  [i, ..., m] with three or more pieces is interlocking with key i (the test
+  of solver.blocking.interlocking_key: the only sets of its pieces that can
+  move are {i} and all the others). By induction along the order this needs
+  no reachability: for every d, piece i + 1 is blocked by piece i or a piece
+  after i + 1, and the pieces after i + 1 together are blocked by piece i or
+  i + 1 (see _recursive). Piece 1, the key of the whole puzzle, is blocked
+  along every direction but its removal direction, so the puzzle is also
+  generalized interlocking and passes `dissect verify`.
 
 Connectivity is also checked on every model and any gap is closed by a cut
 (the encoding is complete, so this is a safety net that costs nothing).
 
 Determinism: the solver runs in chunks of a fixed number of conflicts and the
 clock is read only between chunks, so a time limit decides whether a puzzle
-is found, never which one. The seed draws the solver's initial phases from a
-random partition of the shape into m compact blobs (numpy Generator), so
-seeds give different puzzles.
+is found, never which one. The seed numbers the voxels (a permutation drawn
+by a numpy Generator), which changes the solver's path, so seeds give
+different puzzles.
 """
 from __future__ import annotations
 
@@ -65,8 +67,7 @@ from .grid import DIR_VECTORS, FACE6
 
 SOLVER = "cadical195"
 CHUNK_CONFLICTS = 5000   # conflicts per solver call between clock readings
-IMPLIED_RECURSIVE = True
-BLOCKERS = True
+PORTFOLIO = {"generalized": 1, "recursive": 1}
 
 
 class ExactTimeLimit(Exception):
@@ -75,6 +76,10 @@ class ExactTimeLimit(Exception):
     def __init__(self, stats: "ExactStats"):
         super().__init__("time limit")
         self.stats = stats
+
+
+class ExactBudget(ExactTimeLimit):
+    """The conflict budget ran out before the solver decided the formula."""
 
 
 class Infeasible(Exception):
@@ -93,20 +98,25 @@ class ExactStats:
     solver_calls: int = 0
     models: int = 0            # satisfying assignments examined (1 unless cuts were needed)
     cuts: int = 0              # connectivity cuts added (the encoding should make this 0)
+    portfolio: int = 1         # solvers taking turns
+    winner: int | None = None  # which of them found the puzzle
     seconds: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {"solver": SOLVER, "variables": self.variables, "clauses": self.clauses,
                 "conflicts": self.conflicts, "solver_calls": self.solver_calls, "models": self.models,
-                "cuts": self.cuts, "seconds": {k: round(v, 3) for k, v in sorted(self.seconds.items())}}
+                "cuts": self.cuts, "portfolio": self.portfolio, "winner": self.winner, "seconds": {k: round(v, 3) for k, v in sorted(self.seconds.items())}}
 
 
 class _Formula:
     """Variables and clauses of one request; see the module docstring."""
 
-    def __init__(self, occ: np.ndarray, m: int, lo: int, hi: int, model: str, first_dirs):
+    def __init__(self, occ: np.ndarray, m: int, lo: int, hi: int, model: str, first_dirs,
+                 order: np.ndarray | None = None):
         self.occ = occ
         self.vox = np.argwhere(occ)
+        if order is not None:   # the seed's numbering of the voxels
+            self.vox = self.vox[order]
         self.N = len(self.vox)
         self.idx = np.full(occ.shape, -1, dtype=np.int64)
         self.idx[tuple(self.vox.T)] = np.arange(self.N)
@@ -120,8 +130,7 @@ class _Formula:
         self._connectivity()
         self._adjacency()
         self._sizes()
-        if BLOCKERS:
-            self._blockers()
+        self._blockers()
         if model == "recursive":
             self._recursive()
         else:
@@ -267,7 +276,7 @@ class _Formula:
                     self.add([-e] + z.tolist())
 
     def _sizes(self):
-        from pysat.card import CardEnc, EncType
+        from pysat.card import CardEnc, EncType   # imported by solve() first
         for i in range(self.m):
             lits = [int(v) for v in self.x[:, i]]
             for enc, bound in ((CardEnc.atleast, self.lo), (CardEnc.atmost, self.hi)):
@@ -327,28 +336,30 @@ class _Formula:
             self._blocked_except(a, [b for b in nodes if b != a], DIR_PAIRS)
 
     def _recursive(self):
+        """Recursive interlocking, stage by stage (see the module docstring).
+
+        Assume the assembly [i+1 .. m] is interlocking with key i+1. A set S
+        closed in G[d] over [i .. m] minus the key i is closed over [i+1 .. m],
+        so it is empty, {i+1}, the rest R = [i+2 .. m], or all of them. With
+        K = i and N = i+1, [i .. m] is interlocking with key i exactly when
+        none of {N}, {R}, {K, N}, {K, R} is closed in any G[d]; as
+        G[-d] = G[d] reversed, {K, N} closed in G[d] is {R} closed in G[-d]
+        and {K, R} is {N}, so for every d: N is blocked by K or R, and R is
+        blocked by K or N. By induction from [m-2, m-1, m] (any sub-assembly
+        of two pieces qualifies) this is the whole condition: 12 clauses a
+        stage instead of reachability."""
         m = self.m
-        for st in range(m - 2 if m >= 3 else 0):
-            nodes = list(range(st, m))
-            for d in range(6):
-                self._reach(lambda i, j, d=d: self.G(d, i, j), nodes, m - 1, nodes[1:])
-            self._blocked_except(st, nodes[1:], DIR_PAIRS)
-            if IMPLIED_RECURSIVE:
-                # implied: a piece other than the key is held along all six directions
-                for a in nodes[1:]:
-                    for d in range(6):
-                        self.add([self.G(d, a, b) for b in nodes if b != a])
         if m < 3:
             self._generalized()
-
-
-def blob_phases(vox: np.ndarray, m: int, rng: np.random.Generator) -> np.ndarray:
-    """(N,) piece per voxel of a random partition into m compact blobs:
-    nearest of m random centres (random tie-breaking). Used as the solver's
-    initial phases so that each seed starts from another rough cut."""
-    centres = vox[rng.choice(len(vox), size=m, replace=False)]
-    dist = ((vox[:, None, :] - centres[None]) ** 2).sum(-1) + rng.random((len(vox), m))
-    return dist.argmin(1)
+            return
+        for st in range(m - 2):
+            K, N, R = st, st + 1, list(range(st + 2, m))
+            for d in range(6):
+                self.add([self.G(d, N, b) for b in [K] + R])
+                self.add([self.G(d, a, b) for a in R for b in (K, N)])
+        # the puzzle's key moves along its removal direction only, so the
+        # puzzle is also generalized interlocking (later keys as Song et al.)
+        self._blocked_except(0, list(range(1, m)), DIR_PAIRS)
 
 
 def shape_symmetries(occ: np.ndarray) -> list[np.ndarray]:
@@ -426,46 +437,71 @@ def check_labels(lab: np.ndarray, dirs: list[int], m: int, model: str) -> str:
     return ""
 
 
-def _conflicts(s, stats: ExactStats) -> int:
+def _conflicts(s, calls: int) -> int:
     try:
         return int(s.accum_stats().get("conflicts", 0))
     except NotImplementedError:   # solvers without statistics: an upper bound
-        return stats.solver_calls * CHUNK_CONFLICTS
+        return calls * CHUNK_CONFLICTS
 
 
 def solve(occ: np.ndarray, m: int, lo: int, hi: int, model: str = "generalized", seed: int = 0,
-          time_limit: float = 600.0, progress=None) -> tuple[np.ndarray, list[int], ExactStats]:
+          time_limit: float = 600.0, progress=None, portfolio: int | None = None,
+          max_conflicts: int | None = None) -> tuple[np.ndarray, list[int], ExactStats]:
     """Cut `occ` (bool grid, +z up) into m face-connected pieces of lo..hi
     voxels, generalized or recursive interlocking, disassembled in id order.
 
     Returns (labels int32 grid with ids 1..m, removal direction index of
     pieces 1..m-1, stats). Raises ExactTimeLimit after `time_limit` seconds,
-    Infeasible when no such puzzle exists. `progress(conflicts, seconds)` is
-    called between solver chunks."""
-    from pysat.solvers import Solver
+    Infeasible when no such puzzle exists, ExactBudget after about
+    `max_conflicts` conflicts (a deterministic limit). `progress(conflicts,
+    seconds)` is called between solver chunks.
+
+    `portfolio` solvers (default PORTFOLIO[model]), each on the formula
+    with its own seeded voxel numbering, take turns of CHUNK_CONFLICTS
+    conflicts; the first to decide wins. Run times of one numbering are
+    heavy-tailed, so a few in turn beat one alone (docs/interlock.md)."""
+    try:
+        from pysat.solvers import Solver
+    except ModuleNotFoundError:
+        from dissect.errors import RunFailure
+        raise RunFailure("the exact search needs python-sat (pip install python-sat), or use --method tree")
 
     stats = ExactStats()
     t0 = time.perf_counter()
-    f = _Formula(occ, m, lo, hi, model, first_directions(occ))
-    stats.variables, stats.clauses = f.top, len(f.clauses)
-    stats.seconds["encode"] = time.perf_counter() - t0
-    rng = np.random.default_rng(np.random.SeedSequence(seed))
-    start = blob_phases(f.vox, m, rng)
-    phases = np.where(np.arange(m)[None, :] == start[:, None], f.x, -f.x).ravel()
-    t1 = time.perf_counter()
-    with Solver(name=SOLVER, bootstrap_with=f.clauses) as s:
-        s.set_phases([int(v) for v in phases])
+    P = max(1, portfolio or PORTFOLIO.get(model, 1))
+    stats.portfolio = P
+    seqs = np.random.SeedSequence(seed).spawn(P) if P > 1 else [np.random.SeedSequence(seed)]
+    first = first_directions(occ)
+    formulas, solvers = [], []
+    try:
+        for ss in seqs:
+            order = np.random.default_rng(ss).permutation(int(occ.sum()))
+            f = _Formula(occ, m, lo, hi, model, first, order)
+            formulas.append(f)
+            solvers.append(Solver(name=SOLVER, bootstrap_with=f.clauses))
+        stats.variables, stats.clauses = formulas[0].top, len(formulas[0].clauses)
+        stats.seconds["encode"] = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        conflicts = [0] * P
+        turn = 0
         while True:
             if time.perf_counter() - t0 > time_limit:
                 stats.seconds["solve"] = time.perf_counter() - t1
                 raise ExactTimeLimit(stats)
+            j = turn % P
+            turn += 1
+            f, s = formulas[j], solvers[j]
             s.conf_budget(CHUNK_CONFLICTS)
             res = s.solve_limited()
             stats.solver_calls += 1
-            stats.conflicts = _conflicts(s, stats)
+            conflicts[j] = _conflicts(s, turn // P + 1)
+            stats.conflicts = sum(conflicts)
             if progress:
                 progress(stats.conflicts, time.perf_counter() - t0)
             if res is None:
+                if max_conflicts is not None and stats.conflicts >= max_conflicts:
+                    stats.seconds["solve"] = time.perf_counter() - t1
+                    raise ExactBudget(stats)
                 continue
             if res is False:
                 stats.seconds["solve"] = time.perf_counter() - t1
@@ -483,7 +519,11 @@ def solve(occ: np.ndarray, m: int, lo: int, hi: int, model: str = "generalized",
                 continue
             dirs = [int(np.flatnonzero(val[f.dir[i] - 1] > 0)[0]) for i in range(m - 1)]
             stats.seconds["solve"] = time.perf_counter() - t1
+            stats.winner = j
             why = check_labels(lab, dirs, m, model)
             if why:   # would be a bug in the encoding; never hand out such a puzzle
                 raise AssertionError(f"exact search returned an invalid puzzle: {why}")
             return lab, dirs, stats
+    finally:
+        for s in solvers:
+            s.delete()

@@ -9,8 +9,9 @@ intermediate assembly. Nothing is forked: this module only sets parameters
 and reads the result.
 
 A dissection must not lose voxels, so every voxel gets noticeability 1 and
-the deleted-noticeability budgets are set below one voxel: any candidate
-piece that would delete a voxel is discarded.
+every deleted-noticeability budget (per piece, co-cleaning, last piece, and
+no ramp towards the last pieces) is set below one voxel: any candidate piece
+that would delete a voxel is discarded.
 """
 from __future__ import annotations
 
@@ -35,9 +36,13 @@ def tree_params(m: int, voxels: int, lo: int, hi: int, seed: int, time_limit: fl
     (as fractions of M = voxels / m, half a voxel of slack against rounding)
     and no deletions allowed (budgets of half a voxel of noticeability 1)."""
     M = voxels / m
-    return Params.default(pieces=m, transform_rule="identity", seed=seed, time_limit=time_limit,
-                          size_min=(lo - 0.5) / M, size_max=(hi + 0.5) / M,
-                          valid_notice=0.5 / M, clean_notice=0.5 / M)
+    none = 0.5 / M   # below one voxel of noticeability 1
+    kw = dict(pieces=m, transform_rule="identity", seed=seed, time_limit=time_limit,
+              size_min=(lo - 0.5) / M, size_max=(hi + 0.5) / M,
+              valid_notice=none, clean_notice=none, last_notice=none, notice_ramp=0.0)
+    # the solver's parameters are being tuned: set only those it still has
+    fields = Params.__dataclass_fields__
+    return Params.default(**{k: v for k, v in kw.items() if k in fields})
 
 
 def _labels(state, m: int) -> np.ndarray:

@@ -29,6 +29,7 @@ class Params:
     expand_fraction: float = 0.6   # co-expand until about 0.6 M voxels
     balance: bool = False          # grow towards the remaining volume / pieces left instead
     balance_fraction: float = 0.9  # ... times this
+    notice_ramp: float = 0.0       # deletion budgets grow to (1 + ramp) x for the last pieces
     clean_notice: float = 0.05     # discard when deleted noticeability > 0.05 M
     # 5.3 stabilize
     model: str = "formal"          # "formal": the paper's model (4.3); "exact": smallest fix found by the exact test
@@ -82,4 +83,5 @@ EXTENSIONS = dict(
     balance=True, balance_fraction=0.8,             # piece sizes follow the remaining volume
     rank_exact=True,                                # F3 on each candidate's own R_i
     endgame=True, last_alignments=3, trim_last=True, last_notice=1.5,   # the last pieces
+    notice_ramp=4.0,                                # deletion budgets grow to 5x for the last pieces
 )

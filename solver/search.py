@@ -117,7 +117,7 @@ def validate(state: State, build: Build, inp: Inputs, params: Params) -> tuple[b
         return False, "too small"
     if size > params.size_max * M:
         return False, "too large"
-    if deleted_notice(build, inp.notice) >= params.valid_notice * M:
+    if deleted_notice(build, inp.notice) >= params.valid_notice * M * ramp(state, inp, params):
         return False, "deleted noticeability"
     left = inp.m - i
     for k in (0, 1):
@@ -176,6 +176,14 @@ def rank(child: State, build: Build, inp: Inputs, O: tuple, params: Params, alig
             A = accessibility(R[k], params.access_alpha, params.access_j)
             F3 += float((A * O[k])[R[k]].sum() / R[k].sum())
     return params.w1 * F1 + params.w2 * F2 - params.w3 * F3
+
+
+def ramp(state: State, inp: Inputs, params: Params) -> float:
+    """Factor on the deletion budgets (0.05 M) for the piece about to be made:
+    1 for the paper; with notice_ramp r it grows linearly to 1 + r for the
+    last pieces, whose remaining volumes leave least choice (post-processing
+    then adds back what it can)."""
+    return 1.0 + params.notice_ramp * state.n / max(1, inp.m - 1)
 
 
 def expand_target(state: State, inp: Inputs, params: Params) -> float:
@@ -257,7 +265,7 @@ def _candidate(state, inp, params, rng, stats, R, ao, O, seed, seen) -> Child | 
     with _Timer(stats, "coexpanding"):
         build = Build.start(R, seed.T, seed.dirs, seed.voxels[0])
         coexpand(build, ao, inp.notice, expand_target(state, inp, params), params.omega, rng,
-                 params.clean_notice * inp.M, params.compact, params.guard_fragments, O,
+                 params.clean_notice * inp.M * ramp(state, inp, params), params.compact, params.guard_fragments, O,
                  params.mismatch)
     if build.size < params.size_min * inp.M * params.early_abort:
         # our extension: a piece that stalled far below the minimum size is
@@ -265,7 +273,8 @@ def _candidate(state, inp, params, rng, stats, R, ao, O, seed, seen) -> Child | 
         stats.rejected["co-expanding: stalled"] += 1
         return None
     with _Timer(stats, "cocleaning"):
-        ok, why = coclean(build, inp.notice, params.size_max * inp.M, params.clean_notice * inp.M)
+        ok, why = coclean(build, inp.notice, params.size_max * inp.M,
+                          params.clean_notice * inp.M * ramp(state, inp, params))
     if not ok:
         stats.rejected["co-cleaning: " + why] += 1
         return None
