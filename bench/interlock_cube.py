@@ -12,6 +12,7 @@ are not run for it (marked "not run").
     python bench/interlock_cube.py                      # print the table
     python bench/interlock_cube.py --write              # and replace our section of docs/benchmarks.md
     python bench/interlock_cube.py --json results.json  # raw runs
+    python bench/interlock_cube.py --from-json results.json --write   # docs from saved runs
 """
 from __future__ import annotations
 
@@ -94,9 +95,18 @@ def main(argv=None) -> int:
     ap.add_argument("--no-tree", action="store_true", help="skip the construction-tree rows")
     ap.add_argument("--json", metavar="PATH", help="write the raw runs as JSON")
     ap.add_argument("--write", action="store_true", help="replace our section of docs/benchmarks.md")
+    ap.add_argument("--from-json", metavar="PATH",
+                    help="do not run: rebuild the table (and with --write the docs) from a --json file")
     args = ap.parse_args(argv)
     lo, _, hi = args.m.partition("-")
     ms = list(range(int(lo), int(hi or lo) + 1))
+    if args.from_json:
+        saved = json.loads(Path(args.from_json).read_text())
+        text = table(saved["runs"], ms, args.seeds, args.time_limit, args.tree_time_limit)
+        print(text)
+        if args.write:
+            write_docs(text, saved["runs"], args, saved["seconds"])
+        return 0
     shape = primitive("cube:4")
     plans = [("generalized", "exact", args.time_limit), ("recursive", "exact", args.time_limit)]
     if not args.no_tree:

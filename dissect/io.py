@@ -73,10 +73,13 @@ def _merge_into(src: Path, dst: Path) -> None:
 
 
 @contextlib.contextmanager
-def staged_output(final_dir):
+def staged_output(final_dir, stale=()):
     """Yield a temporary directory beside `final_dir`; on success move its
     contents into `final_dir` (file by file, each atomically); on any failure
-    (including KeyboardInterrupt) delete it and leave `final_dir` untouched."""
+    (including KeyboardInterrupt) delete it and leave `final_dir` untouched.
+    `stale`: names of entries in `final_dir` that a successful output
+    replaces as a whole: they are removed after the merge unless the new
+    output has them (e.g. an earlier failure's `partial/` once a run succeeds)."""
     final_dir = Path(final_dir)
     parent = final_dir.resolve().parent
     parent.mkdir(parents=True, exist_ok=True)
@@ -87,6 +90,14 @@ def staged_output(final_dir):
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     try:
+        fresh = {e.name for e in tmp.iterdir()}
         _merge_into(tmp, final_dir)
+        for name in stale:
+            old = final_dir / name
+            if name not in fresh and (old.exists() or old.is_symlink()):
+                if old.is_dir() and not old.is_symlink():
+                    shutil.rmtree(old)
+                else:
+                    old.unlink()
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

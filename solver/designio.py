@@ -36,7 +36,7 @@ def run_design(mesh_a, mesh_b, params: Params, resolution: int, up_a: str, up_b:
                          "up": [up_a, up_b]})
     bar.close("done" if res.puzzle is not None else "failed")
     res.report["voxelization"] = vparams
-    with staged_output(out_dir) as tmp:
+    with staged_output(out_dir, stale=("partial",)) as tmp:
         if res.puzzle is not None:
             save(res.puzzle, tmp / "puzzle.json")
             for f in res.puzzle.forms:

@@ -58,7 +58,7 @@ def run_interlock(spec: str, req: Request, out_dir, resolution: int = 16, up: st
     else:
         message = failure_message(res, req)
     res.report["failure"] = message or None
-    with staged_output(out_dir) as tmp:
+    with staged_output(out_dir, stale=("partial",)) as tmp:
         if res.labels is not None:
             save(puzzle, tmp / "puzzle.json")
             form_image(puzzle.forms[0].labels).save(tmp / f"{shape.name}.png")
