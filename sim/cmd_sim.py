@@ -15,7 +15,7 @@ DESCRIPTION = (
 PARAM_OPTIONS = [
     ("--fit-pressure", "fit_pressure_kpa", "KPA",
      "snug-fit contact pressure on faces a piece is confined between, kPa "
-     "(default 20; 0 = loose fit, friction only from weight and inertia)"),
+     "(default 30; 0 = loose fit, friction only from weight and inertia)"),
     ("--shake-hz", "shake_hz", "HZ", "shake frequency, Hz (default 5)"),
     ("--shake-amplitude", "shake_amplitude_mm", "MM", "shake amplitude, mm (default 10: +-1 cm)"),
     ("--shake-seconds", "shake_seconds", "S", "shaking time per axis, seconds (default 2)"),

@@ -1,6 +1,6 @@
 """Rigid-body geometry of one assembled form: boxes, mass properties, fit pads.
 
-Pure numpy, no physics engine. Coordinates are the form's voxel grid (voxel
+numpy and scipy, no physics engine. Coordinates are the form's voxel grid (voxel
 (x, y, z) is the cube [x, x+1] x [y, y+1] x [z, z+1], +z up) unless a name
 says `_mm`; masses are in kg.
 
@@ -9,10 +9,14 @@ says `_mm`; masses are in kg.
 * `mass_properties` gives mass, centroid and inertia tensor from the voxels
   themselves, not from the boxes, so they are exact.
 * `fit_pads` finds the faces where two pieces touch and groups them into
-  rectangular "pads", the regions where the snug fit presses (docs/sim.md;
-  sim/model.py turns each pad into contact spheres). Opposite pads on a
-  confined piece squeeze it and friction resists sliding; a piece that merely
-  rests on another pushes its pads slack and keeps no pressure.
+  rectangular "pads", the patches where a snug fit presses (docs/sim.md).
+* `confined` says which pads the geometry can keep pressed: the two pieces
+  of the pad clamp each other along its normal (neither can back away from
+  the face, whatever subset of pieces moves with it). A piece that merely
+  rests on another, or has empty space opposite, is not confined.
+* `face_windows` records, around each pad, which cells of the other piece
+  face it, so that sim/fit.py can tell how much of the pad still touches
+  when the pieces slide against each other.
 """
 from __future__ import annotations
 
@@ -20,19 +24,23 @@ from dataclasses import dataclass
 from itertools import permutations
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+
+from solver.blocking import blocking_graphs
 
 
 @dataclass
 class Pad:
-    """A fit pad: an axis-aligned box (voxel units, form frame) attached to
-    `owner`, pressing into piece `other` across a shared face."""
+    """A fit pad: a rectangle of faces shared by `owner` and `other` (voxel
+    units, form frame; lo and hi are equal along `axis`, the plane)."""
     owner: int
     other: int
     lo: np.ndarray          # (3,) float, voxel units
     hi: np.ndarray          # (3,) float
     area: float             # shared-face area it stands for, voxel faces
     axis: int               # normal axis 0..2
-    sign: int               # +1: presses toward +axis, -1: toward -axis
+    sign: int               # +1: the owner lies on the -axis side of the plane, -1: on the +axis side
 
 
 def _greedy(occ: np.ndarray, order) -> list[tuple[int, int, int, int, int, int]]:
@@ -77,16 +85,6 @@ def merge_boxes(voxels: np.ndarray) -> np.ndarray:
             best = boxes
     arr = np.array(best, dtype=np.int64).reshape(-1, 2, 3)
     return arr + lo[None, None, :]
-
-
-def box_index_grid(labels: np.ndarray, boxes: dict[int, np.ndarray]) -> np.ndarray:
-    """Grid of the same shape as labels: index of the box (within its piece)
-    covering each voxel, -1 where empty."""
-    out = np.full(labels.shape, -1, dtype=np.int64)
-    for pid, bx in boxes.items():
-        for i, (lo, hi) in enumerate(bx):
-            out[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]] = i
-    return out
 
 
 @dataclass
@@ -149,43 +147,84 @@ def _rects(cells2d: np.ndarray, max_side: int) -> list[tuple[int, int, int, int]
     return out
 
 
-def fit_pads(labels: np.ndarray, boxes: dict[int, np.ndarray], *, max_side: int = 2,
-             inset: float = 0.1, depth: float = 0.25) -> list[Pad]:
+def fit_pads(labels: np.ndarray, *, max_side: int = 2) -> list[Pad]:
     """Pads for every face shared by two pieces (voxel units, form frame).
 
-    The pad goes on the piece with the smaller id and presses into the other
-    one. Each pad is a rectangle of shared faces of at most max_side x max_side
-    cells that all touch the same box of the other piece, so its contact
-    spheres meet that one box and never a seam between two. `inset` shrinks
-    it away from the rectangle's edges so it never touches a third piece;
-    `depth` is how far it reaches back into its owner; lo/hi end on the
-    shared plane (the interference is added later, it depends on stiffness)."""
-    boxid = box_index_grid(labels, boxes)
+    A pad belongs to the piece with the smaller id (`owner`) and faces the
+    other one; it is a rectangle of shared faces, at most max_side x
+    max_side, lying on one plane. lo/hi are the rectangle itself (both equal
+    to the plane along the normal axis); `sign` is +1 when the owner lies on
+    the -axis side of the plane. Deterministic order: by axis, then by
+    (owner, other, sign, plane), then the greedy rectangle order."""
     pads: list[Pad] = []
     for ax, cells, a, b in shared_faces(labels):
         if len(cells) == 0:
             continue
         owner = np.minimum(a, b)
         other = np.maximum(a, b)
-        sign = np.where(a == owner, 1, -1)         # pad presses toward +ax if owner is below
-        other_cell = cells.copy()
-        other_cell[:, ax] += (sign > 0)            # the other piece's voxel
-        other_box = boxid[tuple(other_cell.T)]
+        sign = np.where(a == owner, 1, -1)         # +1: the owner is on the -ax side
         plane = cells[:, ax] + 1                    # face plane coordinate
         uw = [i for i in range(3) if i != ax]
-        keys = np.stack([owner, other, sign, plane, other_box], 1)
+        keys = np.stack([owner, other, sign, plane], 1)
         uniq, inv = np.unique(keys, axis=0, return_inverse=True)
         inv = inv.reshape(-1)
-        for gi, (o, t, s, pl, _) in enumerate(uniq.tolist()):
+        for gi, (o, t, s, pl) in enumerate(uniq.tolist()):
             sel = cells[inv == gi][:, uw]
             for u0, u1, w0, w1 in _rects(sel, max_side):
                 lo = np.zeros(3)
                 hi = np.zeros(3)
-                lo[uw[0]], hi[uw[0]] = u0 + inset, u1 - inset
-                lo[uw[1]], hi[uw[1]] = w0 + inset, w1 - inset
-                if s > 0:
-                    lo[ax], hi[ax] = pl - depth, pl
-                else:
-                    lo[ax], hi[ax] = pl, pl + depth
+                lo[uw[0]], hi[uw[0]] = u0, u1
+                lo[uw[1]], hi[uw[1]] = w0, w1
+                lo[ax] = hi[ax] = pl
                 pads.append(Pad(int(o), int(t), lo, hi, float((u1 - u0) * (w1 - w0)), ax, int(s)))
     return pads
+
+
+def touching_pairs(labels: np.ndarray) -> set[tuple[int, int, int, int]]:
+    """(a, b, axis, sign) for every piece a with a voxel whose neighbour in
+    direction sign * axis belongs to piece b (a pushed that way presses on b)."""
+    out = set()
+    for ax, _cells, a, b in shared_faces(labels):
+        for x, y in set(zip(a.tolist(), b.tolist())):
+            out.add((int(x), int(y), ax, 1))
+            out.add((int(y), int(x), ax, -1))
+    return out
+
+
+def confined(labels: np.ndarray, pads: list[Pad]) -> np.ndarray:
+    """(len(pads),) bool: can the snug fit keep this pad pressed?
+
+    A pad between pieces a and b, normal to axis k, is confined when a and b
+    lie in one strongly connected component of the axis-k blocking graph
+    (solver.blocking): moving either one away from the face along k would
+    drag the other along, whatever set of pieces moves with it. So a peg in
+    a slot is confined by both walls, the slot's floor (the peg could lift
+    off it) is not, and a slab resting on a slab is not."""
+    G = blocking_graphs(labels)
+    comp = [connected_components(csr_matrix(G[2 * ax]), directed=True, connection="strong")[1]
+            for ax in range(3)]
+    return np.array([comp[p.axis][p.owner] == comp[p.axis][p.other] for p in pads], dtype=bool)
+
+
+def face_windows(labels: np.ndarray, pads: list[Pad], margin: int) -> np.ndarray:
+    """(len(pads), S, S) float, S = the largest pad side + 2 * margin: for
+    each pad, which cells on the other piece's side of its plane belong to
+    the other piece, in a window reaching `margin` voxels beyond the pad on
+    each side (cell [i, j] is at tangential coordinates pad.lo + (i, j) -
+    margin). sim/fit.py slides the pad over it to find how much still touches."""
+    labels = np.asarray(labels)
+    side = max([int(max(p.hi - p.lo)) for p in pads], default=1)
+    S = side + 2 * margin
+    out = np.zeros((len(pads), S, S))
+    for i, p in enumerate(pads):
+        uw = [a for a in range(3) if a != p.axis]
+        layer = int(p.lo[p.axis]) if p.sign > 0 else int(p.lo[p.axis]) - 1   # the other's cells
+        if not 0 <= layer < labels.shape[p.axis]:
+            continue
+        sl = np.take(labels, layer, axis=p.axis)        # 2D, axes uw in order
+        u0, w0 = int(p.lo[uw[0]]) - margin, int(p.lo[uw[1]]) - margin
+        pu = np.pad(sl, margin + side)                  # zero outside the grid
+        o = margin + side
+        win = pu[u0 + o:u0 + o + S, w0 + o:w0 + o + S]
+        out[i] = (win == p.other)
+    return out

@@ -3,17 +3,20 @@
 `SimParams` holds every physical and numerical parameter with its unit and
 default (docs/sim.md says where each default comes from). `build_form`
 turns one form into a `FormModel`: per piece its collision boxes, exact mass
-properties, body frame, contact stiffness and its fit spheres. Lengths are in
+properties, body frame and contact stiffness, and the snug fit's friction
+patches (sim/fit.py) on the faces the geometry keeps pressed. Lengths are in
 millimetres (the engine's unit, see sim/world.py) unless a name says `_vox`,
 masses in kg, forces in mN (kg*mm/s^2), stiffnesses in N/m (= mN/mm).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .geometry import MassProperties, Pad, fit_pads, mass_properties, merge_boxes
+from .fit import FitPads, build_fit, pad_force_mn  # noqa: F401 - pad_force_mn is part of the model API
+from .geometry import (MassProperties, Pad, confined, face_windows, fit_pads, mass_properties, merge_boxes,
+                       touching_pairs)
 
 # PLA-on-PLA static friction of FDM prints: 0.12-0.38 depending on how the
 # filament lines of the two faces cross (Santana, Lino Alves, Sabino Netto,
@@ -29,14 +32,26 @@ class SimParams:
     friction: float = DEFAULT_FRICTION        # Coulomb coefficient of every contact pair
     density_g_cm3: float = PLA_DENSITY_G_CM3
     restitution: float = 0.2                  # piece-floor; piece-piece is its square
-    fit_pressure_kpa: float = 20.0            # snug-fit contact pressure on confined faces
+    fit_pressure_kpa: float = 30.0            # snug-fit contact pressure on confined faces (docs/sim.md)
     clearance_vox: float = 0.01               # gap between the boxes of touching pieces
-    pad_max_side: int = 6                     # a pad covers at most 6 x 6 shared faces
+    pad_max_side: int = 2                     # a fit pad covers at most 2 x 2 shared faces
+    # The fit's friction patches (sim/fit.py) let go when a pad opens along its
+    # normal (voxels) or the two pieces turn against each other (degrees):
+    # from the first value on they press less, from the second on not at all.
+    fit_release_vox: tuple = (0.05, 0.15)
+    fit_release_deg: tuple = (5.0, 10.0)
+    fit_window_vox: int = 2                   # how far a pad's overlap with the other piece is tracked
+    # Each step the patches apply this fraction of the deadbeat correction
+    # (1 = all of it; with Bullet's own contact friction acting on the same
+    # motion in the same step, 1 overshoots and keeps pieces jittering), and
+    # a sticking patch's rest position creeps after the pieces with this time
+    # constant (relaxes stresses locked in by settling; docs/sim.md).
+    fit_gain: float = 0.5
+    fit_creep_s: float = 0.2
+    fit_creep_below: float = 0.1              # ... while it carries less than this fraction of its limit
     # Contacts are spring-dampers: a piece of mass m has stiffness m*omega^2
-    # per contact point, capped so that its fit contacts together stay below
-    # omega_max (docs/sim.md, "stiffness").
+    # per contact point (docs/sim.md, "stiffness").
     contact_omega_rad_s: float = 1000.0
-    fit_omega_max_rad_s: float = 2500.0
     contact_damping_ratio: float = 0.5
     hard_floor_damping_n_s_per_m: float = 2000.0  # per point: a 0.3 kg landing stops in ~1 ms
     time_step_s: float = 1.0 / 1000.0
@@ -51,10 +66,14 @@ class SimParams:
     drop_height_m: float = 0.8
     drops: int = 8
     drop_settle_s: float = 0.8                # at most, after the impact
-    # soft floor: a folded blanket on a hard floor, per m^2 of footprint
-    blanket_stiffness_pa_per_m: float = 2.5e5
-    blanket_damping_pa_s_per_m: float = 1.5e4
+    # soft floor: a folded blanket on a hard floor, per m^2 of footprint. A
+    # solid puzzle of 52-75 kg/m^2 of footprint from 80 cm: peak 43-34 g,
+    # stopped within 19.5-25 mm, no bounce (docs/sim.md, "Floors and the table")
+    blanket_stiffness_pa_per_m: float = 8.0e5
+    blanket_damping_pa_s_per_m: float = 5.0e3       # while it is being squeezed
+    blanket_rebound_damping_pa_s_per_m: float = 3.0e4   # while it springs back: a blanket hardly bounces
     blanket_thickness_mm: float = 25.0
+    blanket_sheet_mass_ratio: float = 0.01    # the blanket's top layer that moves with the object, x its mass
     # verdict and early stops
     tol_voxels: float = 0.25
     tol_degrees: float = 5.0
@@ -63,20 +82,6 @@ class SimParams:
 
     def but(self, **kw) -> "SimParams":
         return replace(self, **kw)
-
-
-@dataclass
-class FitSphere:
-    """One contact sphere of a fit pad (form frame; owner presses into other)."""
-    owner: int
-    other: int
-    pad: int                 # index of its pad in the form's pad list
-    centre_vox: np.ndarray   # (3,) where the sphere's centre would be with no interference
-    axis: int
-    sign: int
-    radius_vox: float
-    force_mn: float          # design force: pressure x its share of the pad area
-    interference_mm: float   # how far it presses into the other piece's box
 
 
 @dataclass
@@ -91,7 +96,6 @@ class Body:
     inertia_diag: np.ndarray    # (3,) kg*mm^2 about the principal axes
     stiffness: float            # contact stiffness per contact point, N/m
     damping: float              # contact damping per contact point, N s/m
-    spheres: list[FitSphere] = field(default_factory=list)   # fit spheres it owns
 
 
 @dataclass
@@ -101,7 +105,9 @@ class FormModel:
     labels: np.ndarray
     bodies: list[Body]
     params: SimParams
-    pads: list[Pad]
+    pads: list[Pad]              # every patch of shared faces
+    confined: np.ndarray         # (len(pads),) bool: the fit keeps it pressed
+    fit: FitPads | None          # the confined pads as friction patches (None: no fit)
 
     @property
     def ids(self) -> list[int]:
@@ -118,13 +124,11 @@ class FormModel:
         """Id of the piece with the most voxels (smallest id on ties): the one a hand holds."""
         return max(self.bodies, key=lambda b: (len(b.voxels), -b.pid)).pid
 
-    def spheres(self) -> list[FitSphere]:
-        return [s for b in self.bodies for s in b.spheres]
-
-    def keep_spheres(self, keep) -> "FormModel":
-        """A copy holding only the spheres for which keep(sphere) is true."""
-        bodies = [replace(b, spheres=[s for s in b.spheres if keep(s)]) for b in self.bodies]
-        return replace(self, bodies=bodies)
+    def fit_summary(self) -> dict:
+        """Pads, confined pads and their area (voxel faces), for the report."""
+        area = float(sum(p.area for p, c in zip(self.pads, self.confined) if c))
+        return {"pads": len(self.pads), "confined_pads": int(np.count_nonzero(self.confined)),
+                "confined_area_faces": area}
 
 
 def principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -140,113 +144,34 @@ def principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return v, w
 
 
-def pad_force_mn(area_faces: float, voxel_mm: float, pressure_kpa: float) -> float:
-    """Force on `area_faces` voxel faces at `pressure_kpa`: kPa x mm^2 = mN."""
-    return pressure_kpa * area_faces * voxel_mm ** 2
-
-
-def pair_stiffness(a: Body, b: Body) -> float:
-    """Bullet combines two bodies' contact stiffnesses in series."""
-    return a.stiffness * b.stiffness / (a.stiffness + b.stiffness)
-
-
-def _sphere_grid(pad: Pad, n: int) -> tuple[int, int]:
-    uw = [i for i in range(3) if i != pad.axis]
-    su, sw = (pad.hi - pad.lo)[uw]
-    nu = max(1, int(round(np.sqrt(n * su / sw))))
-    return nu, max(1, int(np.ceil(n / nu)))
-
-
-MAX_RADIUS_VOX = 0.4   # a sphere stays inside the owner's voxel layer behind the pad
-
-
-def _radius_vox(pad: Pad, nu: int, nw: int) -> float:
-    uw = [i for i in range(3) if i != pad.axis]
-    su, sw = (pad.hi - pad.lo)[uw]
-    return float(min(MAX_RADIUS_VOX, 0.35 * su / nu, 0.35 * sw / nw))
-
-
-def _sphere_count(pad: Pad, force: float, k_pair: float, voxel_mm: float) -> int:
-    """Fewest spheres (each pushing force / n) that press no deeper than half
-    their radius, so that a sphere's contact normal stays the face normal.
-    (How deep they press is set by the stiffness, see _contact_params.)"""
-    n = 1
-    while n < 64:
-        nu, nw = _sphere_grid(pad, n)
-        cap = 0.5 * _radius_vox(pad, nu, nw) * voxel_mm
-        if force / (nu * nw) / k_pair <= cap:
-            return nu * nw
-        n = nu * nw + 1
-    return n
-
-
-def _pad_spheres(pi: int, pad: Pad, force: float, k_pair: float, voxel_mm: float) -> list[FitSphere]:
-    """The spheres of one pad on a grid over it. A single row is staggered
-    across so the pad also resists a piece rolling about its own axis."""
-    uw = [i for i in range(3) if i != pad.axis]
-    su, sw = (pad.hi - pad.lo)[uw]
-    nu, nw = _sphere_grid(pad, _sphere_count(pad, force, k_pair, voxel_mm))
-    f = force / (nu * nw)
-    radius = _radius_vox(pad, nu, nw)
-    out = []
-    for i in range(nu):
-        for j in range(nw):
-            fu, fw = (i + 0.5) / nu, (j + 0.5) / nw
-            if nw == 1 and nu > 1:
-                fw = 0.5 + (0.25 if i % 2 else -0.25)
-            if nu == 1 and nw > 1:
-                fu = 0.5 + (0.25 if j % 2 else -0.25)
-            c = np.zeros(3)
-            c[uw[0]] = pad.lo[uw[0]] + fu * su
-            c[uw[1]] = pad.lo[uw[1]] + fw * sw
-            c[pad.axis] = pad.hi[pad.axis] if pad.sign > 0 else pad.lo[pad.axis]   # the shared plane
-            out.append(FitSphere(pad.owner, pad.other, pi, c, pad.axis, pad.sign, radius, f, f / k_pair))
-    return out
-
-
-def _contact_params(mass: float, n_fit: int, params: SimParams) -> tuple[float, float]:
-    """(stiffness N/m, damping N s/m) per contact point of a piece.
-
-    A piece gets m * omega^2 (the same contact time scale for every piece),
-    but no more than m * omega_max^2 / n_fit over its n_fit fit contacts:
-    a light piece clamped on all sides is a stiff oscillator, and beyond
-    omega_max * dt ~ 2.5 the solver stops converging (it jitters and
-    creeps). Damping: about half of critical for the piece on its contacts."""
-    w0, wm = params.contact_omega_rad_s, params.fit_omega_max_rad_s
-    k = mass * min(w0 * w0, wm * wm / max(n_fit, 1))
-    c = params.contact_damping_ratio * np.sqrt(2.0 * k * mass / max(n_fit, 1))
+def _contact_params(mass: float, params: SimParams) -> tuple[float, float]:
+    """(stiffness N/m, damping N s/m) per contact point of a piece: m * omega^2,
+    the same contact time scale for every piece, and about half of critical
+    damping (Bullet puts two pieces' stiffnesses in series and adds dampings)."""
+    k = mass * params.contact_omega_rad_s ** 2
+    c = params.contact_damping_ratio * np.sqrt(2.0 * k * mass)
     return float(k), float(c)
 
 
 def build_form(puzzle, k: int, params: SimParams, voxel_mm: float | None = None) -> FormModel:
-    """The bodies of form k of `puzzle` (a solver.puzzle.Puzzle)."""
+    """The bodies of form k of `puzzle` (a solver.puzzle.Puzzle) and its fit."""
     form = puzzle.forms[k]
     vmm = float(voxel_mm or puzzle.voxel_size_mm)
     labels = form.labels
     ids = sorted(set(np.unique(labels).tolist()) - {0})
-    boxes = {pid: merge_boxes(np.argwhere(labels == pid)) for pid in ids}
-    pads = fit_pads(labels, boxes, max_side=params.pad_max_side) if params.fit_pressure_kpa > 0 else []
-    bodies = {}
+    bodies = []
     for pid in ids:
         vox = np.argwhere(labels == pid)
         mp = mass_properties(vox, vmm, params.density_g_cm3)
         axes, diag = principal_axes(mp.inertia_kg_mm2)
-        bodies[pid] = Body(pid, vox, boxes[pid], mp, axes, diag, 0.0, 0.0)
-    forces = [pad_force_mn(pad.area, vmm, params.fit_pressure_kpa) for pad in pads]
-    # Stiffness and sphere counts depend on each other: a few fixed-point rounds.
-    n_fit = {pid: 0 for pid in ids}
-    for pad in pads:
-        n_fit[pad.owner] += 1
-        n_fit[pad.other] += 1
-    for _ in range(3):
-        for pid, b in bodies.items():
-            b.stiffness, b.damping = _contact_params(b.mass.mass_kg, n_fit[pid], params)
-        n_fit = {pid: 0 for pid in ids}
-        for pad, f in zip(pads, forces):
-            n = _sphere_count(pad, f, pair_stiffness(bodies[pad.owner], bodies[pad.other]), vmm)
-            n_fit[pad.owner] += n
-            n_fit[pad.other] += n
-    for pi, (pad, f) in enumerate(zip(pads, forces)):
-        owner, other = bodies[pad.owner], bodies[pad.other]
-        owner.spheres.extend(_pad_spheres(pi, pad, f, pair_stiffness(owner, other), vmm))
-    return FormModel(form.name, vmm, labels, [bodies[p] for p in ids], params, pads)
+        stiff, damp = _contact_params(mp.mass_kg, params)
+        bodies.append(Body(pid, vox, merge_boxes(vox), mp, axes, diag, stiff, damp))
+    pads = fit_pads(labels, max_side=params.pad_max_side)
+    conf = confined(labels, pads)
+    fit = None
+    if params.fit_pressure_kpa > 0 and params.friction > 0 and conf.any():
+        kept = [p for p, c in zip(pads, conf) if c]
+        held = max(range(len(bodies)), key=lambda i: (len(bodies[i].voxels), -bodies[i].pid))   # FormModel.largest
+        fit = build_fit(bodies, kept, face_windows(labels, kept, params.fit_window_vox), params, vmm, held,
+                        touching_pairs(labels))
+    return FormModel(form.name, vmm, labels, bodies, params, pads, conf, fit)

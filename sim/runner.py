@@ -109,7 +109,8 @@ def simulate(puzzle, forms=None, tests=("shake", "drop"), friction=None, drop_he
     report_forms = []
     worst = None   # (displacement, form index, spec, model, record)
     for k in idx:
-        model, fit = scenarios.confine(build_form(puzzle, k, params, voxel_size_mm))
+        model = build_form(puzzle, k, params, voxel_size_mm)
+        fit = model.fit_summary()
         records = []
         for spec in specs:
             out = scenarios.run(model, spec)
@@ -165,6 +166,8 @@ def _parameters(p: SimParams, puzzle, voxel_size_mm, seed, tests) -> dict:
          "clearance_voxels": p.clearance_vox,
          "blanket": {"stiffness_pa_per_m": p.blanket_stiffness_pa_per_m,
                      "damping_pa_s_per_m": p.blanket_damping_pa_s_per_m,
+                     "rebound_damping_pa_s_per_m": p.blanket_rebound_damping_pa_s_per_m,
+                     "sheet_mass_ratio": p.blanket_sheet_mass_ratio,
                      "thickness_mm": p.blanket_thickness_mm},
          "hard_floor_damping_n_s_per_m": p.hard_floor_damping_n_s_per_m}
     return d

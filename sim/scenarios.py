@@ -15,15 +15,15 @@ import numpy as np
 
 from .model import FormModel
 from .verdict import PieceSet, relative_motion
-from .world import G_MM_S2, World, sphere_centre_mm
+from .world import G_MM_S2, World
 
 AXES = {"x": 0, "y": 1, "z": 2}
 FRAME_DT_S = 0.04        # recorded frame spacing for pictures
-CHECK_EVERY = 20         # steps between early-stop checks
+CHECK_EVERY = 20         # steps between early-stop checks once the disturbance is over
+BROKEN_EVERY = 100       # ... and while it lasts (only "broken" can stop a test then)
 PRE_S = 0.05             # still time before the shaking starts
 REST_S = 0.1             # how long the verdict must hold still to count as at rest
 REST_VOXELS = 0.01       # ... within this much
-CONFINED = 0.25          # a fit sphere still pressed in by this fraction of its interference is kept
 
 
 @dataclass
@@ -89,45 +89,6 @@ def placement(model: FormModel, R: np.ndarray, bottom_z: float | None) -> np.nda
     return t
 
 
-# ------------------------------------------------------------ the fit check
-
-def sphere_compression(model: FormModel, poses: dict) -> np.ndarray:
-    """For every fit sphere (model.spheres() order): how far it is still
-    pressed into the other piece, as a fraction of its interference."""
-    v = model.voxel_mm
-    half_gap = model.params.clearance_vox / 2 * v
-    out = []
-    for s in model.spheres():
-        R1, t1 = poses[s.owner]
-        R2, t2 = poses[s.other]
-        c_other = R2.T @ (R1 @ sphere_centre_mm(s, model) + t1 - t2)   # in the other's form frame
-        plane = s.centre_vox[s.axis] * v
-        tip = c_other[s.axis] + s.sign * s.radius_vox * v
-        out.append(s.sign * (tip - (plane + s.sign * half_gap)) / s.interference_mm)
-    return np.array(out)
-
-
-def confine(model: FormModel, steps: int = 120) -> tuple[FormModel, dict]:
-    """Which fit spheres does the geometry keep pressed? All start pressed in;
-    an over-damped relaxation (no gravity, no friction) lets every piece that
-    can back away from a pad do so. A pad a piece merely rests on, or one
-    with empty space opposite, ends slack; pads between opposite faces stay
-    pressed. The returned model keeps only the pressed spheres, so tests
-    start from the exact assembled poses without the slack pads pushing."""
-    if not model.spheres():
-        return model, {"pads": 0, "confined_pads": 0, "confined_area_faces": 0.0}
-    with World(model) as w:
-        w.add_pieces(np.eye(3), np.zeros(3))
-        w.relax(steps)
-        comp = sphere_compression(model, w.piece_poses())
-    spheres = model.spheres()
-    keep = {id(s) for s, c in zip(spheres, comp) if c > CONFINED}
-    pads_kept = sorted({s.pad for s in spheres if id(s) in keep})
-    area = float(sum(model.pads[i].area for i in pads_kept))
-    return model.keep_spheres(lambda s: id(s) in keep), {
-        "pads": len(model.pads), "confined_pads": len(pads_kept), "confined_area_faces": area}
-
-
 # ------------------------------------------------------------ running a test
 
 class _Run:
@@ -138,6 +99,7 @@ class _Run:
         self.frames, self._next_frame = [], 0.0
         self._window: list = []
         self.voxels = PieceSet({b.pid: b.voxels for b in model.bodies}, model.voxel_mm)
+        self.centres = {b.pid: b.mass.centroid * model.voxel_mm for b in model.bodies}
 
     def frame(self, extra=None):
         if self.record and self.w.t + 1e-9 >= self._next_frame:
@@ -159,7 +121,10 @@ class _Run:
             return "broken"
         if self.w.t < quiet_from:
             return None
-        state = ({k: m["displacement_voxels"] for k, m in mot.items()}, {k: t for k, (_, t) in poses.items()})
+        # where each piece's centre of mass is (the pose's t is the form origin's image,
+        # which a turning assembly swings round on a lever arm)
+        state = ({k: m["displacement_voxels"] for k, m in mot.items()},
+                 {k: R @ self.centres[k] + t for k, (R, t) in poses.items()})
         self._window.append((self.w.t, state))
         if self.w.t - self._window[0][0] < REST_S - 1e-9:
             return None
@@ -180,7 +145,6 @@ def run_shake(model: FormModel, spec: TestSpec, dt: float | None = None, record:
     with World(model, dt) as w:
         if spec.kind == "shake-held":
             w.add_pieces(R, placement(model, R, None))
-            w.relax(20)
             bid = w.hold(model.largest())
             extra = None
         else:
@@ -188,7 +152,6 @@ def run_shake(model: FormModel, spec: TestSpec, dt: float | None = None, record:
             size = 4 * float(np.ptp(corners(model)[:, :2], axis=0).max()) * model.voxel_mm
             bid = w.add_table(size, 0.0)
             w.add_pieces(R, placement(model, R, -half_gap))   # the inset boxes rest on z = 0
-            w.relax(20)
             extra = lambda: w.body_pose(bid)   # noqa: E731 - the table, for pictures
         home, orn = w.body_pose(bid)
         orn_q = w.quat(bid)
@@ -204,7 +167,7 @@ def run_shake(model: FormModel, spec: TestSpec, dt: float | None = None, record:
             w.drive(pos, vel, orn_q)
             run.frame(extra)
             w.step()
-            if (i + 1) % CHECK_EVERY == 0:
+            if (i + 1) % (CHECK_EVERY if w.t >= end else BROKEN_EVERY) == 0:
                 why = run.check(quiet_from=end)
                 if why:
                     reason = why
@@ -226,7 +189,6 @@ def run_drop(model: FormModel, spec: TestSpec, dt: float | None = None, record: 
         else:
             w.add_hard_floor()
         w.add_pieces(R, placement(model, R, 0.5))
-        w.relax(20)
         w.set_velocity([0.0, 0.0, -float(np.sqrt(2 * G_MM_S2 * max(h_mm - 0.5, 0.0)))])
         run = _Run(w, model, record)
         n = int(round(p.drop_settle_s / w.dt))

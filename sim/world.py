@@ -10,13 +10,13 @@ tolerance is what holds a puzzle together.
 Each piece is one btRigidBody (maximal coordinates, so the solver warm-starts
 its contacts; pybullet's reduced-coordinate multibodies do not, and soft
 clamps then drift). Its collision shape holds the merged voxel boxes, inset
-by half the clearance, and the fit spheres. pybullet's
-createCollisionShapeArray silently keeps only the first 16 shapes, so each
-piece is written as a small URDF (a link with one <collision> per box or
-sphere) and loaded from a temporary directory. Every contact is a
-spring-damper (contact stiffness and damping of the two bodies; Bullet adds
-the dampings and puts the stiffnesses in series); docs/sim.md explains the
-values.
+by half the clearance. pybullet's createCollisionShapeArray silently keeps
+only the first 16 shapes, so each piece is written as a small URDF (a link
+with one <collision> per box) and loaded from a temporary directory. Every
+contact is a spring-damper (contact stiffness and damping of the two bodies;
+Bullet adds the dampings and puts the stiffnesses in series); docs/sim.md
+explains the values. The snug fit's friction patches (sim/fit.py) apply
+their forces before every step.
 """
 from __future__ import annotations
 
@@ -27,6 +27,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from .fit import FitFriction
 from .model import Body, FormModel
 
 G_MM_S2 = 9810.0
@@ -90,17 +91,6 @@ def piece_boxes_mm(body: Body, model: FormModel) -> list[tuple[np.ndarray, np.nd
     return [((lo + half_gap) * v, (hi - half_gap) * v) for lo, hi in body.boxes]
 
 
-def sphere_centre_mm(s, model: FormModel) -> np.ndarray:
-    """Where a fit sphere's centre sits (form mm): inside its owner, so far
-    from the shared plane that it pokes past it by half the clearance plus
-    its interference, i.e. into the other piece's inset box by the interference."""
-    v = model.voxel_mm
-    c = s.centre_vox * v
-    reach = model.params.clearance_vox / 2 * v + s.interference_mm
-    c[s.axis] += s.sign * (reach - s.radius_vox * v)
-    return c
-
-
 def piece_urdf(body: Body, model: FormModel) -> str:
     """URDF text of one piece: link frame = principal frame at the centroid."""
     centre = body.mass.centroid * model.voxel_mm
@@ -112,11 +102,6 @@ def piece_urdf(body: Body, model: FormModel) -> str:
         s = hi - lo
         cols.append(f'<collision><origin xyz="{c[0]:.12g} {c[1]:.12g} {c[2]:.12g}" rpy="{rpy}"/>'
                     f'<geometry><box size="{s[0]:.12g} {s[1]:.12g} {s[2]:.12g}"/></geometry></collision>')
-    for s in body.spheres:
-        c = (sphere_centre_mm(s, model) - centre) @ body.axes
-        rad = s.radius_vox * model.voxel_mm
-        cols.append(f'<collision><origin xyz="{c[0]:.12g} {c[1]:.12g} {c[2]:.12g}"/>'
-                    f'<geometry><sphere radius="{rad:.12g}"/></geometry></collision>')
     i = body.inertia_diag
     # one element per line: pybullet's URDF reader fails on very long lines
     return "\n".join([
@@ -158,6 +143,8 @@ class World:
         self.bodies: dict[int, int] = {}
         self.floor_id = None
         self.driven = None                       # (body id, mass) of a kinematically driven body
+        self.fit = None                          # FitFriction once the pieces are in
+        self.sheet = None                        # the blanket's top sheet (add_soft_floor)
         self.t = 0.0
 
     # ------------------------------------------------------------ building
@@ -181,6 +168,8 @@ class World:
                               activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
                               physicsClientId=self.c)
             self.bodies[body.pid] = bid
+        if self.model.fit is not None:
+            self.fit = FitFriction(self, self.model.fit)
 
     def _static_box(self, half, centre, friction, restitution, stiffness, damping) -> int:
         pb = self.pb
@@ -200,19 +189,25 @@ class World:
 
     def add_soft_floor(self, footprint_mm2: float, z_mm: float = 0.0) -> None:
         """A blanket on a hard floor, top at z_mm: a rigid 40 mm sheet (what the
-        pieces touch, no bounce) lying on a spring-damper (soft contact with
-        the ground: 4 corner points share the stiffness and damping). Both are
-        per m^2 of the object's footprint. When the blanket is squeezed through
-        its thickness the sheet meets the hard floor underneath."""
+        pieces touch; 1 % of the puzzle's mass, moved only along z, see
+        _hold_sheet) lying on a spring-damper (soft contact with the ground:
+        4 corner points share the stiffness and damping; the damping is
+        stronger while the blanket springs back than while it is squeezed).
+        Both are per m^2 of the object's footprint. When the blanket is
+        squeezed through its thickness the sheet meets the hard floor
+        underneath (docs/sim.md, "Floors and the table")."""
         pb, p = self.pb, self.params
         area_m2 = footprint_mm2 * 1e-6
         k = p.blanket_stiffness_pa_per_m * area_m2      # N/m
         c = p.blanket_damping_pa_s_per_m * area_m2      # N s/m
         sheet_h = 40.0
-        m_sheet = 0.1 * self.model.total_mass
+        m_sheet = p.blanket_sheet_mass_ratio * self.model.total_mass
         ground_top = z_mm - sheet_h
         self.floor_id = self._static_box([3000, 3000, 50], [0, 0, ground_top - 50], 1.0, 0.0,
                                          k / 4, c / 4)
+        self._blanket_k, self._blanket_c = k / 4, c / 4
+        self._blanket_c_up = p.blanket_rebound_damping_pa_s_per_m * area_m2 / 4
+        self._rebound = False
         self._static_box([3000, 3000, 50], [0, 0, ground_top - p.blanket_thickness_mm - 50], 1.0, 0.0,
                          RIGID, p.hard_floor_damping_n_s_per_m)
         s = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[1500, 1500, sheet_h / 2], physicsClientId=self.c)
@@ -250,32 +245,11 @@ class World:
         pb.changeDynamics(bid, -1, mass=mass, localInertiaDiagonal=(body.inertia_diag * factor).tolist(),
                           physicsClientId=self.c)
         self.driven = (bid, mass)
+        if self.fit is not None:
+            self.fit.hold([b.pid for b in self.model.bodies].index(pid))
         return bid
 
     # ------------------------------------------------------------ running
-    def relax(self, steps: int = 60) -> None:
-        """Let the fit spheres find their equilibrium, gravity and friction off,
-        every velocity zeroed after each step: an over-damped, quasi-static
-        relaxation. A piece pressed from one side only backs away until its
-        pad is slack instead of being thrown off by the stored spring energy;
-        a confined piece settles where the pressures balance. Simulated time
-        does not advance. scenarios.confine uses it to find the pads that
-        stay pressed; every test runs a short one before it starts."""
-        pb = self.pb
-        pb.setGravity(0, 0, 0, physicsClientId=self.c)
-        self._set_friction(0.0)
-        bodies = list(self.bodies.values())
-        for _ in range(steps):
-            pb.stepSimulation(physicsClientId=self.c)
-            for bid in bodies:
-                pb.resetBaseVelocity(bid, [0, 0, 0], [0, 0, 0], physicsClientId=self.c)
-        self._set_friction(self.f_body)
-        pb.setGravity(0, 0, -G_MM_S2, physicsClientId=self.c)
-
-    def _set_friction(self, f: float) -> None:
-        for bid in self.bodies.values():
-            self.pb.changeDynamics(bid, -1, lateralFriction=f, physicsClientId=self.c)
-
     def drive(self, pos_mm, vel_mm_s, orn) -> None:
         """Before a step: put the driven body where the motion says, with that
         velocity, and cancel its weight, so it follows the path exactly
@@ -287,7 +261,26 @@ class World:
         pb.applyExternalForce(bid, -1, [0, 0, mass * G_MM_S2], list(pos_mm), pb.WORLD_FRAME,
                               physicsClientId=self.c)
 
+    def _hold_sheet(self) -> None:
+        """The blanket only gives way downwards: its sheet moves along z alone
+        (a blanket lying on a floor neither slides nor turns under a puzzle;
+        a free light sheet would spin away under a tumbling one)."""
+        pb, c = self.pb, self.c
+        z = pb.getBasePositionAndOrientation(self.sheet, physicsClientId=c)[0][2]
+        vz = pb.getBaseVelocity(self.sheet, physicsClientId=c)[0][2]
+        pb.resetBasePositionAndOrientation(self.sheet, [0.0, 0.0, z], [0.0, 0.0, 0.0, 1.0], physicsClientId=c)
+        pb.resetBaseVelocity(self.sheet, [0.0, 0.0, vz], [0.0, 0.0, 0.0], physicsClientId=c)
+        up = vz > 0.0
+        if up != self._rebound:              # squeezed / springing back: the blanket's two dampings
+            self._rebound = up
+            pb.changeDynamics(self.floor_id, -1, contactStiffness=self._blanket_k,
+                              contactDamping=self._blanket_c_up if up else self._blanket_c, physicsClientId=c)
+
     def step(self) -> None:
+        if self.sheet is not None:
+            self._hold_sheet()
+        if self.fit is not None:
+            self.fit.apply()
         self.pb.stepSimulation(physicsClientId=self.c)
         self.t += self.dt
 

@@ -3,11 +3,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from sim.geometry import fit_pads, mass_properties, merge_boxes
-from sim.model import SimParams, build_form, pad_force_mn, pair_stiffness
+from sim.fit import overlap_fraction, pad_force_mn
+from sim.geometry import confined, fit_pads, mass_properties, merge_boxes
+from sim.model import SimParams, build_form
 from sim.scenarios import shake_offset
 from sim.verdict import judge, relative_motion
 from solver import samples
+from solver.puzzle import from_label_grids
 
 
 def _cover(boxes, shape):
@@ -41,27 +43,79 @@ def test_mass_properties_of_a_cube():
 
 def test_pads_cover_every_shared_face_once():
     g = samples.nested_cups_grid()
-    boxes = {pid: merge_boxes(np.argwhere(g == pid)) for pid in (1, 2, 3)}
-    pads = fit_pads(g, boxes, max_side=2)
+    pads = fit_pads(g, max_side=2)
     shared = sum(((g[:-1] > 0) & (g[1:] > 0) & (g[:-1] != g[1:])).sum() for g in
                  (g, g.transpose(1, 0, 2), g.transpose(2, 1, 0)))
     assert sum(p.area for p in pads) == shared
     assert all(p.owner < p.other for p in pads)
-    assert all((p.hi - p.lo).max() <= 2 for p in pads)
+    assert all((p.hi - p.lo).max() <= 2 and p.lo[p.axis] == p.hi[p.axis] for p in pads)
 
 
-def test_fit_spheres_push_with_pressure_times_area():
+def test_confined_pads_are_the_ones_the_geometry_clamps():
+    """cups: {1, 2} is free along +x, so only the inner cup's face on the outer
+    cup's back wall (normal x) can go slack; every other shared face is
+    clamped between opposite faces. Slabs and blocks merely rest on each other."""
+    g = samples.nested_cups_grid()
+    pads = fit_pads(g, max_side=2)
+    conf = confined(g, pads)
+    slack = [p for p, c in zip(pads, conf) if not c]
+    assert slack and all(p.axis == 0 and {p.owner, p.other} == {2, 3} for p in slack)
+    assert sum(p.area for p in slack) == 16                 # the 4 x 4 back of the inner cup
+    for grid in (samples.slabs_grid(3), samples.blocks_grid()):
+        assert not confined(grid, fit_pads(grid)).any()
+    # a peg in a tube closed at -x: the 4 side walls clamp it, the back wall does not
+    peg = np.ones((4, 3, 3), np.int32)
+    peg[1:, 1, 1] = 2
+    pp = fit_pads(peg)
+    cp = confined(peg, pp)
+    assert sum(p.area for p, c in zip(pp, cp) if c) == 12
+    assert [p.axis for p, c in zip(pp, cp) if not c] == [0]
+
+
+def test_fit_patches_hold_mu_times_pressure_times_area():
     p = SimParams(fit_pressure_kpa=20.0)
     m = build_form(samples.nested_cups(), 0, p)
-    total = sum(s.force_mn for s in m.spheres())
-    area = sum(pad.area for pad in m.pads)
-    assert total == pytest.approx(pad_force_mn(area, 10.0, 20.0))
-    for s in m.spheres():
-        k = pair_stiffness(m.body(s.owner), m.body(s.other))
-        assert s.interference_mm == pytest.approx(s.force_mn / k)
-        assert s.interference_mm <= 0.5 * s.radius_vox * m.voxel_mm + 1e-9   # normal stays the face normal
-    # and no fit at all when the pressure is zero
-    assert build_form(samples.nested_cups(), 0, SimParams(fit_pressure_kpa=0)).spheres() == []
+    area = m.fit_summary()["confined_area_faces"]
+    assert area == 116.0 and len(m.fit) == m.fit_summary()["confined_pads"]
+    assert m.fit.limit_mn.sum() == pytest.approx(p.friction * pad_force_mn(area, 10.0, 20.0))
+    assert m.fit.limit_mn.sum() == pytest.approx(0.25 * 20e3 * 116 * 1e-4 * 1e3)   # mu p A = 58 N, in mN
+    # a tighter fit changes only the limits
+    m2 = build_form(samples.nested_cups(), 0, p.but(fit_pressure_kpa=80.0))
+    assert np.allclose(m2.fit.limit_mn, 4 * m.fit.limit_mn)
+    assert np.array_equal(m2.fit.jacobian, m.fit.jacobian)
+    # the deadbeat solve G = W A (A W A)^+ weights pads by their limits: a uniform scale leaves it unchanged
+    for held in (None, 2):
+        U, V = m.fit.factors(held)
+        U2, V2 = m2.fit.factors(held)
+        G, G2 = U @ V.T, U2 @ V2.T
+        assert np.allclose(G2, G, atol=1e-9 * abs(G).max())
+        assert abs(G).max() > 0
+    # no fit without pressure or without friction
+    assert build_form(samples.nested_cups(), 0, p.but(fit_pressure_kpa=0)).fit is None
+    assert build_form(samples.nested_cups(), 0, p.but(friction=0)).fit is None
+
+
+def test_overlap_fraction_follows_a_slide():
+    """A 3-voxel peg (x = 1..3) in a tube open at +x: the tube's patches are 2
+    faces (x 1..2) and 1 face (x = 3) long. When the peg slides out by half a
+    voxel, the tube's face at x = 1 is half uncovered; sliding back in keeps
+    the far patch covered and uncovers the near one instead."""
+    g = np.ones((4, 3, 3), np.int32)
+    g[1:, 1, 1] = 2
+    m = build_form(from_label_grids([g], ["peg"], voxel_size_mm=10.0), 0, SimParams())
+    f = m.fit
+    assert (f.tangent[:, 0] == 0).all()                    # x is every patch's first tangent axis
+    long = f.side_vox[:, 0] == 2
+    shift = np.zeros((len(f), 2))
+    assert np.allclose(overlap_fraction(f, shift), 1.0)
+    shift[:, 0] = -0.5              # the owner (the tube) moves -x relative to the peg: the peg slides out
+    out = overlap_fraction(f, shift)
+    assert np.allclose(out[long], 0.75) and np.allclose(out[~long], 1.0)
+    shift[:, 0] = 0.5
+    back = overlap_fraction(f, shift)
+    assert np.allclose(back[long], 1.0) and np.allclose(back[~long], 0.5)
+    shift[:, 0] = -5.0              # beyond the tracked window: nothing touches
+    assert np.allclose(overlap_fraction(f, shift), 0.0)
 
 
 def test_shake_offset_starts_and_stops_at_rest():

@@ -53,6 +53,24 @@ def test_nested_cups_are_steady(cups_report):
         assert f["fit"]["confined_pads"] > 0
 
 
+def test_a_designed_puzzle_is_steady():
+    """A 5-piece cube the solver designed (tests/data, 10 mm voxels, both
+    forms generalized interlocking), form cubeA_2: steady in the hand, on
+    the table and on the blanket with the default fit. Its piece 1 holds
+    ~44 g on its own by the fit at the default 30 kPa, about the blanket's
+    peak; in blanket drop 5 it slides 0.26 voxel at 20 kPa (docs/sim.md), so
+    this fails when the blanket is too hard or the fit too weak."""
+    from pathlib import Path
+    from solver.puzzle import load
+    puz = load(Path(__file__).parent / "data" / "designed_cube5_10mm.json")
+    assert all(f["generalized_interlocking"] for f in verify(puz)["forms"])
+    rep = simulate(puz, forms=["cubeA_2"], drops=5, params=FAST, seed=0)
+    assert rep["steady"], [f["failures"] for f in rep["forms"]]
+    f = rep["forms"][0]
+    soft = [t for t in f["tests"] if not t["test"].startswith("drop-hard")]
+    assert len(soft) == 11 and max(t["max_displacement_voxels"] for t in soft) < 0.25
+
+
 def test_controls_are_not_steady():
     cases = {"slabs": samples.make_puzzle(samples.slabs_grid(3), name="slabs"),
              "blocks": samples.make_puzzle(samples.blocks_grid(), name="blocks"),
@@ -88,36 +106,44 @@ def test_friction_zero_lets_the_free_pair_slide_out(cups_report):
     assert ok["shake-held-x"]["pass"]
 
 
+def _peg_pull(model, force_mn, hold_steps=200, release_steps=100, ramp_steps=20):
+    """Hold the tube, pull the peg along +x (ramped up over ramp_steps, held,
+    then released): (largest slide while pulled, slide at the end), voxels."""
+    with World(model) as w:
+        w.add_pieces(np.eye(3), np.zeros(3))
+        w.pb.setGravity(0, 0, 0, physicsClientId=w.c)
+        bid = w.hold(1)
+        home, orn = w.body_pose(bid)[0], w.quat(bid)
+        peg = w.bodies[2]
+        x0 = w.piece_poses()[2][1][0]
+        peak = 0.0
+        for i in range(hold_steps + release_steps):
+            w.drive(home, [0, 0, 0], orn)
+            f = force_mn * min(1.0, (i + 1) / ramp_steps) if i < hold_steps else 0.0
+            pos = w.pb.getBasePositionAndOrientation(peg, physicsClientId=w.c)[0]
+            w.pb.applyExternalForce(peg, -1, [f, 0, 0], pos, w.pb.WORLD_FRAME, physicsClientId=w.c)
+            w.step()
+            if i < hold_steps:
+                peak = max(peak, (w.piece_poses()[2][1][0] - x0) / 10.0)
+        return peak, (w.piece_poses()[2][1][0] - x0) / 10.0
+
+
 def test_fit_holds_a_peg_up_to_mu_times_pressure_times_area():
-    """A 3-voxel peg in a tube closed at -x: confined between opposite faces
+    """A 3-voxel peg in a tube closed at -x: clamped between opposite faces
     on 4 sides (12 voxel faces), resting against the back wall (one-sided,
-    no pressure). It holds against mu * p * 12 faces and slides out above it."""
+    no pressure). Pulled out (the pull ramped up over 20 ms) it holds at 0.9
+    x mu * p * 12 faces, springing back when let go, and slides out at 1.1 x."""
     g = np.ones((4, 3, 3), np.int32)
     g[1:, 1, 1] = 2
     puz = from_label_grids([g], ["peg"], voxel_size_mm=10.0)
-    p = SimParams(fit_pressure_kpa=20.0, friction=0.25)
-    model, fit = scenarios.confine(build_form(puz, 0, p))
-    assert fit["confined_area_faces"] == 12.0 and fit["pads"] == 5 and fit["confined_pads"] == 4
+    model = build_form(puz, 0, SimParams(fit_pressure_kpa=20.0, friction=0.25))
+    fit = model.fit_summary()
+    assert fit["confined_area_faces"] == 12.0 and fit["pads"] == 9 and fit["confined_pads"] == 8
     limit = 0.25 * 20.0 * 12 * 10.0 ** 2          # mu * kPa * mm^2 = mN
-
-    def pull(force_mn):
-        with World(model) as w:
-            w.add_pieces(np.eye(3), np.zeros(3))
-            w.relax(20)
-            w.pb.setGravity(0, 0, 0, physicsClientId=w.c)
-            bid = w.hold(1)
-            home, orn = w.body_pose(bid)[0], w.quat(bid)
-            peg = w.bodies[2]
-            x0 = w.piece_poses()[2][1][0]
-            for _ in range(200):
-                w.drive(home, [0, 0, 0], orn)
-                pos = w.pb.getBasePositionAndOrientation(peg, physicsClientId=w.c)[0]
-                w.pb.applyExternalForce(peg, -1, [force_mn, 0, 0], pos, w.pb.WORLD_FRAME, physicsClientId=w.c)
-                w.step()
-            return (w.piece_poses()[2][1][0] - x0) / 10.0
-
-    assert abs(pull(0.7 * limit)) < 0.02          # voxels
-    assert pull(1.4 * limit) > 1.0
+    peak, end = _peg_pull(model, 0.9 * limit)
+    assert peak < 0.4 and abs(end) < 0.1          # voxels: an elastic stretch, no slip to speak of
+    assert _peg_pull(model, 0.5 * limit)[1] < 0.01
+    assert _peg_pull(model, 1.1 * limit)[1] > 1.0
 
 
 def test_same_seed_same_report_other_seed_other_orientations():
@@ -142,7 +168,7 @@ def test_a_resting_assembly_does_not_creep():
     piece drifts (sleeping is off; iterations and time step keep the soft
     clamps from creeping)."""
     p = SimParams(shake_amplitude_mm=0.0, shake_seconds=2.0, settle_s=0.0)
-    model, _ = scenarios.confine(build_form(samples.nested_cups(forms=1), 0, p))
+    model = build_form(samples.nested_cups(forms=1), 0, p)
     vox = {b.pid: b.voxels for b in model.bodies}
     for kind in ("shake-table", "shake-held"):
         out = scenarios.run(model, scenarios.TestSpec(f"{kind}-x", kind, axis="x"))
