@@ -95,6 +95,23 @@ def table(rows: list[dict], seeds: int, time_limit: float) -> str:
     return "\n".join(out)
 
 
+# What the table means against issue 3's targets; the numbers in braces come from the rows.
+TARGETS = """Targets (issue 3): every pair valid for at least 4 of 5 seeds, deleted boundary voxels after
+post-processing at most 3 % per form, construction + post-processing at most 60 s. Measured: {valid} of
+{runs} runs valid within {limit:.0f} s, so every target is missed on every pair, by the whole margin. The
+construction tree gets {lo:.0f}-{hi:.0f} % of the pieces placed (column "deepest piece") and then backtracks
+until the limit (the stool-dinosaur tree is exhausted instead). Why, measured on bunny-cube (seed 0,
+40 s, the report's search statistics, 2026-12-13): 1122 of 1560 candidate pieces (72 %) stall in
+co-expansion below 0.6 M, 113 are discarded by co-cleaning for deleting too much noticeable surface,
+129 backtracks; time goes to co-seeding 26.7 s, co-expansion 10.7 s, metrics 1.5 s, everything else
+under 1 s. The stalls come from the remaining volumes: they keep thin "skins" where the two models do
+not overlap (28-78 % of the voxels lie outside the best overlap, 47-78 % on four of the seven pairs),
+which no corresponding piece can grow into without a noticeable deletion. Faster co-seeding alone
+would not close the gap. What would: pieces seeded on the skins first (so their deletions are spent
+early, while there is room), and a search that backtracks to the piece that orphaned a skin instead of
+the last one. Small pairs (tests/test_design.py, examples/) design in seconds."""
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=5)
@@ -103,13 +120,17 @@ def main():
     ap.add_argument("--pairs", default=",".join(PAIRS))
     ap.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     ap.add_argument("--json", metavar="FILE", help="also write the raw rows")
+    ap.add_argument("--from-json", metavar="FILE", help="do not run: rebuild the table (and docs) from --json rows")
     a = ap.parse_args()
-    if not MESHES.exists():
-        sys.exit(f"needs the test meshes in {MESHES}")
-    names = [n for n in a.pairs.split(",") if n]
-    jobs = [(n, s) for n in names for s in range(a.seeds)]
-    with ProcessPoolExecutor(a.jobs) as ex:
-        rows = list(ex.map(run_one, [j[0] for j in jobs], [j[1] for j in jobs], [a.time_limit] * len(jobs)))
+    if a.from_json:
+        rows = json.loads(Path(a.from_json).read_text())
+    else:
+        if not MESHES.exists():
+            sys.exit(f"needs the test meshes in {MESHES}")
+        names = [n for n in a.pairs.split(",") if n]
+        jobs = [(n, s) for n in names for s in range(a.seeds)]
+        with ProcessPoolExecutor(a.jobs) as ex:
+            rows = list(ex.map(run_one, [j[0] for j in jobs], [j[1] for j in jobs], [a.time_limit] * len(jobs)))
     text = table(rows, a.seeds, a.time_limit)
     print(text)
     if a.json:
@@ -119,7 +140,13 @@ def main():
         head = (f"## Designer on the paper's pairs — `bench/design_bench.py` ({date.today()})\n\n"
                 f"{a.seeds} seeds per pair, {a.time_limit:.0f} s time limit each, {a.jobs} jobs on "
                 f"{platform.machine()} (2 cores). 'valid' counts puzzles accepted by both checkers.\n\n")
-        section = head + text + "\n"
+        reach = [100 * r["deepest"] / (r["pieces"] - 1) for r in rows]
+        best = {}
+        for r, x in zip(rows, reach):
+            best[r["pair"]] = max(best.get(r["pair"], 0), x)
+        section = head + text + "\n\n" + TARGETS.format(
+            valid=sum(r["valid"] for r in rows), runs=len(rows), limit=a.time_limit,
+            lo=min(best.values()), hi=max(best.values())) + "\n"
         s = doc.read_text()
         start = s.find("## Designer on the paper's pairs")
         if start >= 0:

@@ -124,21 +124,26 @@ def summary(res: BuildResult) -> str:
         lines.append(f"pieces          {len(p.pieces)} (voxels per piece {min(sizes)}..{max(sizes)}, "
                      f"voxel {p.voxel_size_mm:g} mm)")
     if res.report and "appearance" in res.report:
-        lines.append("form            deleted boundary voxels   steady (shake / drop)")
+        lines.append("form            deleted boundary voxels   steady  shake  blanket  hard floor")
         steady = {f["name"]: f for f in (res.sim or {}).get("forms", [])}
+
+        def passed(tests, prefix):
+            sel = [t for t in tests if t["test"].startswith(prefix)]
+            return f"{sum(t['pass'] for t in sel)}/{len(sel)}" if sel else "-"
+
         for a in res.report["appearance"]:
             af = a["after_postprocess"]
             pct = 100 * af["deleted_boundary"] / max(1, af["boundary_voxels"])
             s = steady.get(a["form"])
+            st = "-"
             if s:
-                sh = [t for t in s["tests"] if t["test"].startswith("shake")]
-                dr = [t for t in s["tests"] if t["test"].startswith("drop-soft")]
-                st = (f"{'yes' if s['steady'] else 'NO'} ({sum(t['pass'] for t in sh)}/{len(sh)} / "
-                      f"{sum(t['pass'] for t in dr)}/{len(dr)})")
-            else:
-                st = "-"
+                st = (f"{'yes' if s['steady'] else 'NO':6s}  {passed(s['tests'], 'shake'):5s}  "
+                      f"{passed(s['tests'], 'drop-soft'):7s}  {passed(s['tests'], 'drop-hard')}")
             lines.append(f"{a['form']:15s} {af['deleted_boundary']:4d} of {af['boundary_voxels']:<5d} "
                          f"({pct:4.1f} %)      {st}")
+        if res.sim and not res.sim.get("strict"):
+            lines.append("                (steady = every shake and blanket drop; hard-floor drops are "
+                         "reported; `dissect sim --strict` requires them: docs/sim.md)")
     if res.manifest:
         plates = res.manifest.get("plates", [])
         lines.append(f"plates          {len(plates)} for {res.manifest.get('printer_name', res.manifest.get('printer'))}")
