@@ -15,8 +15,8 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/dissect voxelize examples/sofa.obj examples/chair.obj --up y --resolution 16 -o out/demo/voxels
-	$(BIN)/dissect verify examples/cups.json
+	$(BIN)/dissect build examples/lblock.stl examples/box.stl --pieces 4 --resolution 8 \
+		--printer prusa-mk4 --voxel-size 10 -o out/demo
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

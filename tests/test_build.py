@@ -1,0 +1,67 @@
+"""`dissect build` end to end on a small procedural pair: every output exists
+and the piece ids agree across puzzle.json, the fab manifest and the manual."""
+import json
+import shutil
+
+import pytest
+import trimesh
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    import subprocess
+    import sys
+    from tests.conftest import ROOT
+    d = tmp_path_factory.mktemp("build")
+    trimesh.creation.box((6, 4, 4)).export(d / "brick_a.stl")
+    trimesh.creation.box((4, 4, 6)).export(d / "brick_b.stl")
+    out = d / "out"
+    r = subprocess.run([sys.executable, "-m", "dissect", "build", d / "brick_a.stl", d / "brick_b.stl",
+                        "--pieces", "4", "-r", "6", "--printer", "prusa-mk4", "--voxel-size", "10",
+                        "--quiet", "-o", out], capture_output=True, text=True, cwd=ROOT)
+    return r, out
+
+
+def test_build_succeeds_with_summary(built):
+    r, out = built
+    assert r.returncode == 0, r.stderr
+    for needle in ("pieces", "deleted boundary voxels", "plates", "seconds"):
+        assert needle in r.stdout
+
+
+def test_every_output_exists(built):
+    r, out = built
+    assert r.returncode == 0, r.stderr
+    for rel in ("puzzle.json", "report.json", "sim.json", "fab/manifest.json", "manual/manual.pdf",
+                "manual/manual.html"):
+        assert (out / rel).exists(), rel
+    assert list((out / "fab" / "pieces").glob("piece_*.stl"))
+    assert not [p for p in out.rglob("*") if p.name.endswith((".tmp", ".partial"))]
+
+
+def test_ids_agree(built):
+    r, out = built
+    assert r.returncode == 0, r.stderr
+    puzzle_ids = sorted(p["id"] for p in json.loads((out / "puzzle.json").read_text())["pieces"])
+    manifest_ids = sorted(p["id"] for p in json.loads((out / "fab" / "manifest.json").read_text())["pieces"])
+    index = json.loads((out / "manual" / "manual.json").read_text())
+    manual_ids = sorted({st["piece"] for sec in index["sections"] for st in sec["steps"]})
+    assert puzzle_ids == manifest_ids == manual_ids
+
+
+@pytest.mark.skipif(shutil.which("prusa-slicer") is None, reason="prusa-slicer not installed")
+def test_gcode_and_times(built):
+    r, out = built
+    assert r.returncode == 0, r.stderr
+    m = json.loads((out / "fab" / "manifest.json").read_text())
+    assert all(pl["gcode"] and pl["print_time_s"] for pl in m["plates"])
+    assert "print time" in r.stdout
+
+
+def test_unknown_printer_fails_before_design(cli, tmp_path):
+    trimesh.creation.box((6, 4, 4)).export(tmp_path / "a.stl")
+    out = tmp_path / "out"
+    r = cli("build", tmp_path / "a.stl", tmp_path / "a.stl", "--pieces", "4", "-r", "6",
+            "--printer", "no-such-printer", "-o", out)
+    assert r.returncode == 2 and "no-such-printer" in r.stderr
+    assert not out.exists()
