@@ -15,8 +15,8 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/dissect build examples/lblock.stl examples/box.stl --pieces 4 --resolution 8 \
-		--printer prusa-mk4 --voxel-size 10 -o out/demo
+	$(BIN)/dissect build examples/sofa.obj examples/bottle.obj --up-a y --up-b y --pieces 5 \
+		--resolution 10 --seed 2 --printer prusa-mk4 --voxel-size 10 -o out/demo
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
