@@ -65,3 +65,46 @@ def test_unknown_printer_fails_before_design(cli, tmp_path):
             "--printer", "no-such-printer", "-o", out)
     assert r.returncode == 2 and "no-such-printer" in r.stderr
     assert not out.exists()
+
+
+def _bricks(d):
+    trimesh.creation.box((6, 4, 4)).export(d / "brick_a.stl")
+    trimesh.creation.box((4, 4, 6)).export(d / "brick_b.stl")
+    return [d / "brick_a.stl", d / "brick_b.stl", "--pieces", "4", "-r", "6"]
+
+
+def test_a_failing_stage_is_named_and_earlier_outputs_stay(cli, tmp_path):
+    # 200 mm voxels: the pieces cannot fit a Prusa MINI, so fab fails after design and verify
+    out = tmp_path / "out"
+    r = cli("build", *_bricks(tmp_path), "--printer", "prusa-mini", "--voxel-size", "200", "--quiet", "-o", out)
+    assert r.returncode == 2
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "fab" in lines[0] and "voxel" in lines[0]
+    assert (out / "puzzle.json").exists() and (out / "report.json").exists()
+    assert not (out / "fab").exists() and not (out / "sim.json").exists()
+
+
+def test_ctrl_c_leaves_no_half_written_file(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+    from tests.conftest import ROOT
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "dissect", "build", *_bricks(tmp_path), "--printer", "prusa-mk4",
+                          "--voxel-size", "10", "--quiet", "-o", out],
+                         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 240
+    while not (out / "fab" / "manifest.json").exists() and p.poll() is None and time.time() < deadline:
+        time.sleep(0.1)
+    assert p.poll() is None, "the build ended before the sim stage"
+    time.sleep(1.0)                      # well inside the sim stage (it takes 10-30 s)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    # what was written is whole: earlier stages complete, the interrupted one absent
+    json.loads((out / "puzzle.json").read_text())
+    json.loads((out / "fab" / "manifest.json").read_text())
+    assert not (out / "sim.json").exists() and not (out / "sim").exists() and not (out / "manual").exists()
+    leftovers = [q for q in tmp_path.rglob("*") if q.name.endswith(".partial") or ".tmp" in q.name]
+    assert leftovers == []
