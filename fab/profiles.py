@@ -15,7 +15,20 @@ from pathlib import Path
 
 from dissect.errors import InputError
 
-PRINTERS_DIR = Path(__file__).resolve().parents[1] / "printers"
+
+
+def _printers_dir() -> Path:
+    """`printers/` beside the packages (a source tree or an editable install),
+    else where a regular `pip install` puts it (pyproject data-files:
+    <prefix>/share/dissect/printers)."""
+    import sys
+    here = Path(__file__).resolve().parents[1] / "printers"
+    if here.is_dir():
+        return here
+    return Path(sys.prefix) / "share" / "dissect" / "printers"
+
+
+PRINTERS_DIR = _printers_dir()
 TECHNOLOGIES = ("fdm", "resin")
 
 
