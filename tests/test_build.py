@@ -91,9 +91,13 @@ def test_ctrl_c_leaves_no_half_written_file(tmp_path):
     import time
     from tests.conftest import ROOT
     out = tmp_path / "out"
+    # A runner that started us in the background may have SIGINT ignored, and
+    # children inherit that: give the build the default disposition (Python
+    # then installs its KeyboardInterrupt handler), as in a terminal.
     p = subprocess.Popen([sys.executable, "-m", "dissect", "build", *_bricks(tmp_path), "--printer", "prusa-mk4",
                           "--voxel-size", "10", "--quiet", "-o", out],
-                         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 240
     while not (out / "fab" / "manifest.json").exists() and p.poll() is None and time.time() < deadline:
         time.sleep(0.1)
