@@ -20,6 +20,7 @@ class Params:
     room_fraction: float = 1.0     # rule "free": room needed, as a fraction of the minimum piece size
     free_compat: bool = False      # rank room to grow by the incompatibility it consumes
     orphan_transforms: int = 0     # >0: also try pieces under the k best orphan-matching transforms
+    skin_seeds: float = 0.0        # >0: this fraction of the L seed candidates come from outside the overlap (O < 1/2), their pairs first
     pairs_per_seed: int = 0        # 0: as the paper (no limit); >0: at most this many pairs per seed voxel
     omega: float = 0.5             # omega of E(u1, u2)
     early_abort: float = 0.0       # drop pieces below early_abort x size_min x M after co-expanding
@@ -41,6 +42,9 @@ class Params:
     children: int = 10             # at most K candidates per level
     extra_batches: int = 0         # further batches of K seed pairs while fewer than min_children are valid
     min_children: int = 3
+    dead_batches: int = 0          # >0: stop drawing further batches after this many batches with no valid child
+    restart_nodes: int = 0         # >0: after this many node expansions without a deeper state, jump halfway up the tree
+    backjump: int = 0              # >0: a dead end (no valid children) abandons the remaining siblings on this many levels above it
     size_min: float = 0.6          # piece size in [0.6 M, 1.4 M]
     size_max: float = 1.4
     valid_notice: float = 0.05     # alpha: deleted noticeability per piece < 0.05 M

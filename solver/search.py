@@ -49,6 +49,8 @@ class Stats:
     endgame_attempts: int = 0
     coblocking_structures: int = 0
     seconds: Counter = field(default_factory=Counter)
+    depth_nodes: Counter = field(default_factory=Counter)
+    depth_valid: Counter = field(default_factory=Counter)
 
     def to_dict(self) -> dict:
         return {"nodes_expanded": self.nodes, "candidates_generated": self.candidates,
@@ -57,7 +59,9 @@ class Stats:
                 "last_piece_attempts": self.final_attempts,
                 "endgame_attempts": self.endgame_attempts,
                 "coblocking_structures": self.coblocking_structures,
-                "seconds_by_step": {k: round(v, 3) for k, v in sorted(self.seconds.items())}}
+                "seconds_by_step": {k: round(v, 3) for k, v in sorted(self.seconds.items())},
+                "nodes_by_depth": dict(sorted(self.depth_nodes.items())),
+                "valid_by_depth": dict(sorted(self.depth_valid.items()))}
 
 
 @dataclass
@@ -209,11 +213,15 @@ def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, 
         S = tuple(seed_suitability(R[k], O[k], A[k], params.gamma_a) for k in (0, 1))
         size = max(4, int(round(inp.M)))
     with _Timer(stats, "coseeding"):
-        c0 = candidates(R[0], S[0], C[0], params.seed_candidates, size)
-        c1 = candidates(R[1], S[1], C[1], params.seed_candidates, size)
         K = params.seed_pairs
         tables = column_tables(R, inp.notice) if params.transform_rule == "free" else None
-        pairs = rank_pairs(c0, c1, K * (1 + params.extra_batches), params.pairs_per_seed)
+        if params.skin_seeds > 0:
+            c0, c1, pairs = _skin_pairs(R, S, C, O, params, size, K * (1 + params.extra_batches))
+        else:
+            c0 = candidates(R[0], S[0], C[0], params.seed_candidates, size)
+            c1 = candidates(R[1], S[1], C[1], params.seed_candidates, size)
+            pairs = rank_pairs(c0, c1, K * (1 + params.extra_batches), params.pairs_per_seed)
+    stats.depth_nodes[state.n] += 1
     out: list[Child] = []
     seen = set()
     cap = int(np.ceil(params.room_fraction * params.size_min * inp.M))
@@ -235,6 +243,7 @@ def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, 
                 child = _candidate(state, inp, params, rng, stats, R, ao, O, seed, seen)
                 if child is not None:
                     out.append(child)
+    memo: dict = {}
     for batch in range(1 + params.extra_batches):
         # batch 0 is the paper's K seed pairs; further batches (our extension,
         # only while too few candidates are valid) take the next-ranked pairs,
@@ -245,8 +254,13 @@ def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, 
         for rank in range(lo, min(lo + K, len(pairs))):
             score, i, j = pairs[rank]
             with _Timer(stats, "coseeding"):
-                seeds = pair_seeds(c0[i], c1[j], score, rank, rng, params.transform_rule, R, tables,
-                                   O if params.free_compat else None, cap)
+                # rule "free" is deterministic: a pair drawn again in a later
+                # batch (fresh co-expansion draws) reuses its seeds
+                seeds = memo.get(rank) if params.transform_rule == "free" else None
+                if seeds is None:
+                    seeds = pair_seeds(c0[i], c1[j], score, rank, rng, params.transform_rule, R, tables,
+                                       O if params.free_compat else None, cap)
+                    memo[rank] = seeds
             for seed in seeds:
                 if time.monotonic() > deadline:
                     raise TimeLimit(None)
@@ -255,8 +269,36 @@ def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, 
                     out.append(child)
         if len(out) >= params.min_children:
             break
+        if params.dead_batches > 0 and not out and batch + 1 >= params.dead_batches:
+            break
     out.sort(key=lambda c: c.F)
+    stats.depth_valid[state.n] += min(len(out), params.children)
     return out[: params.children]
+
+
+def _skin_pairs(R, S, C, O, params: Params, size: int, n: int):
+    """Seed candidates and pairs with the non-overlap skins first (our
+    extension): a fraction params.skin_seeds of the L candidates of each model
+    are the best S(v) among voxels outside the overlap (O < 1/2); pairs of two
+    such candidates come first (by eq. 4), then the paper's pairs among all
+    candidates. A piece seeded there carries voxels without a counterpart in
+    one shape onto voxels without one in the other, while the deletion
+    budgets of the early pieces are unspent."""
+    L = params.seed_candidates
+    ns = max(1, int(round(params.skin_seeds * L)))
+    cs, ca = [], []
+    for k in (0, 1):
+        skin = S[k] * (O[k] < 0.5)
+        a = candidates(R[k], skin, C[k], ns, size)
+        b = candidates(R[k], S[k], C[k], L, size)
+        have = {tuple(c.voxel) for c in a}
+        cs.append(len(a))
+        ca.append(a + [c for c in b if tuple(c.voxel) not in have][: max(0, L - len(a))])
+    first = rank_pairs(ca[0][:cs[0]], ca[1][:cs[1]], n, params.pairs_per_seed)
+    rest = rank_pairs(ca[0], ca[1], n, params.pairs_per_seed)
+    got = {(i, j) for _, i, j in first}
+    pairs = first + [p for p in rest if (p[1], p[2]) not in got]
+    return ca[0], ca[1], pairs[:n]
 
 
 def _candidate(state, inp, params, rng, stats, R, ao, O, seed, seen) -> Child | None:
@@ -549,7 +591,14 @@ def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=Non
     except TimeLimit:
         raise TimeLimit(best)
     stack = [(state, root_children, 0, [0])]
+    since = 0
     while stack:
+        if params.restart_nodes > 0 and since >= params.restart_nodes and len(stack) > 1:
+            # our extension: a subtree that has not produced a deeper state in
+            # restart_nodes expansions is abandoned up to half its depth
+            del stack[max(1, len(stack) // 2):]
+            stats.backtracks += 1
+            since = 0
         node, kids, idx, path = stack.pop()
         if idx >= len(kids):
             stats.backtracks += 1
@@ -559,6 +608,7 @@ def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=Non
         cpath = path + [idx]
         if child.n > best.n:
             best = child
+            since = 0
         if progress:
             progress(child.n, stats)
         if child.n == inp.m - 1:
@@ -576,6 +626,16 @@ def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=Non
             grandkids = expand(child, inp, params, rng_for(cpath), stats, deadline)
         except TimeLimit:
             raise TimeLimit(best)
+        since += 1
+        if not grandkids and params.backjump > 0:
+            # our extension: a dead end abandons the remaining siblings on
+            # `backjump` levels above it (they differ from it by a piece or
+            # two and mostly fail alike); the root frame is kept
+            for _ in range(params.backjump):
+                if len(stack) > 1:
+                    stack.pop()
+                    stats.backtracks += 1
+            continue
         stack.append((child, grandkids, 0, cpath))
     raise NoSolution(best)
 
