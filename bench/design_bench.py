@@ -101,15 +101,18 @@ post-processing at most 3 % per form, construction + post-processing at most 60 
 {runs} runs valid within {limit:.0f} s, so every target is missed on every pair, by the whole margin. The
 construction tree gets {lo:.0f}-{hi:.0f} % of the pieces placed (column "deepest piece") and then backtracks
 until the limit (the stool-dinosaur tree is exhausted instead). Why, measured on bunny-cube (seed 0,
-40 s, the report's search statistics, 2026-12-13): 1122 of 1560 candidate pieces (72 %) stall in
+40 s, the report's search statistics, 2026-12-13, before the pair-seed cache): 1122 of 1560 candidate pieces (72 %) stall in
 co-expansion below 0.6 M, 113 are discarded by co-cleaning for deleting too much noticeable surface,
 129 backtracks; time goes to co-seeding 26.7 s, co-expansion 10.7 s, metrics 1.5 s, everything else
 under 1 s. The stalls come from the remaining volumes: they keep thin "skins" where the two models do
 not overlap (28-78 % of the voxels lie outside the best overlap, 47-78 % on four of the seven pairs),
-which no corresponding piece can grow into without a noticeable deletion. Faster co-seeding alone
-would not close the gap. What would: pieces seeded on the skins first (so their deletions are spent
-early, while there is room), and a search that backtracks to the piece that orphaned a skin instead of
-the last one. Small pairs (tests/test_design.py, examples/) design in seconds."""
+which no corresponding piece can grow into without a noticeable deletion. Tried without a valid
+puzzle (docs/solver.md, all selectable Params, off by default): seeding on the skins first, dead-end
+backjumping, restarts, 2-3x deletion budgets; each moves the deepest level by about one piece, within
+the spread between seeds. Faster search alone would not close the gap either (a pair-seed cache tripled
+the candidates per minute with the same depths). Next: rank the early pieces by how well the remaining
+volumes still match (F is dominated by its deletion and volume-difference terms) and give deletion
+budgets per piece rather than per depth. Small pairs (tests/test_design.py, examples/) design in seconds."""
 
 
 def main():
