@@ -528,6 +528,23 @@ def mismatch_count(state: State, params: Params) -> int:
     return int(R[0].sum() + R[1].sum() - 2 * ov)
 
 
+def _rng_for(params: Params, path) -> np.random.Generator:
+    """The generator of the tree node at `path` (child indices from the root):
+    a node's draws do not depend on the order nodes are visited in."""
+    return np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=tuple(path)))
+
+
+def _complete(child: State, inp: Inputs, params: Params, stats: Stats) -> State | None:
+    """The whole puzzle from a state one piece short (the last piece, 5.4) or,
+    with params.endgame, two pieces short; None when that fails or the state
+    is not that deep."""
+    if child.n == inp.m - 1:
+        return last_piece(child, inp, params, stats)
+    if params.endgame and child.n == inp.m - 2:
+        return endgame(child, inp, params, stats)
+    return None
+
+
 def beam_search(inp: Inputs, state: State, params: Params, stats: Stats, progress=None) -> State:
     """Beam search of the construction tree (our extension): each level keeps
     the `beam` best children of all states of the level above, ranked by the
@@ -540,9 +557,8 @@ def beam_search(inp: Inputs, state: State, params: Params, stats: Stats, progres
     while level:
         kids = []
         for node, path in level:
-            rng = np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=path))
             try:
-                children = expand(node, inp, params, rng, stats, deadline)
+                children = expand(node, inp, params, _rng_for(params, path), stats, deadline)
             except TimeLimit:
                 raise TimeLimit(best)
             for idx, c in enumerate(children):
@@ -552,15 +568,11 @@ def beam_search(inp: Inputs, state: State, params: Params, stats: Stats, progres
         scored = []
         for c, path in kids:
             child = c.state
+            final = _complete(child, inp, params, stats)
+            if final is not None:
+                return final
             if child.n == inp.m - 1:
-                final = last_piece(child, inp, params, stats)
-                if final is not None:
-                    return final
                 continue
-            if params.endgame and child.n == inp.m - 2:
-                final = endgame(child, inp, params, stats)
-                if final is not None:
-                    return final
             scored.append((mismatch_count(child, params), c.F, path, child))
         scored.sort(key=lambda s: (s[0], s[1], s[2]))
         level = [(st, path) for _, _, path, st in scored[: params.beam]]
@@ -581,13 +593,9 @@ def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=Non
         return beam_search(inp, state, params, stats, progress)
     deadline = time.monotonic() + params.time_limit
     best = state
-
-    def rng_for(path):
-        return np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=tuple(path)))
-
     # Each frame: (state, children list, next child index, path)
     try:
-        root_children = expand(state, inp, params, rng_for([0]), stats, deadline)
+        root_children = expand(state, inp, params, _rng_for(params, [0]), stats, deadline)
     except TimeLimit:
         raise TimeLimit(best)
     stack = [(state, root_children, 0, [0])]
@@ -611,19 +619,15 @@ def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=Non
             since = 0
         if progress:
             progress(child.n, stats)
+        final = _complete(child, inp, params, stats)
+        if final is not None:
+            return final
         if child.n == inp.m - 1:
-            final = last_piece(child, inp, params, stats)
-            if final is not None:
-                return final
             continue
-        if params.endgame and child.n == inp.m - 2:
-            final = endgame(child, inp, params, stats)
-            if final is not None:
-                return final
         if time.monotonic() > deadline:
             raise TimeLimit(best)
         try:
-            grandkids = expand(child, inp, params, rng_for(cpath), stats, deadline)
+            grandkids = expand(child, inp, params, _rng_for(params, cpath), stats, deadline)
         except TimeLimit:
             raise TimeLimit(best)
         since += 1
