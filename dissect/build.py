@@ -12,7 +12,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import DissectError, InputError, RunFailure
+from .errors import DissectError
 from .progress import Progress
 
 STAGES = ("design", "verify", "fab", "sim", "manual")

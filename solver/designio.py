@@ -3,13 +3,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from dissect.io import staged_output, write_json_atomic
+from dissect.io import write_json_atomic
 from dissect.progress import Progress, warn
 
 from .design import DesignResult, check_request, design_models
 from .params import Params
-from .preview import form_image, puzzle_overview
-from .puzzle import save
+from .outputs import write_run
+from .preview import form_image
 from .state import DELETED
 from .voxelize import form_names, voxelize_pair
 
@@ -36,19 +36,8 @@ def run_design(mesh_a, mesh_b, params: Params, resolution: int, up_a: str, up_b:
                          "up": [up_a, up_b]})
     bar.close("done" if res.puzzle is not None else "failed")
     res.report["voxelization"] = vparams
-    with staged_output(out_dir, stale=("partial",)) as tmp:
-        if res.puzzle is not None:
-            save(res.puzzle, tmp / "puzzle.json")
-            for f in res.puzzle.forms:
-                form_image(f.labels).save(tmp / f"{f.name}.png")
-            puzzle_overview(res.puzzle).save(tmp / "overview.png")
-            write_json_atomic(tmp / "report.json", res.report)
-        else:
-            part = tmp / "partial"
-            part.mkdir()
-            write_json_atomic(part / "report.json", res.report)
-            if res.partial is not None:
-                _write_partial(res.partial, (a, b), part, params.pieces)
+    write_run(out_dir, res.puzzle, res.report,
+              None if res.partial is None else lambda part: _write_partial(res.partial, (a, b), part, params.pieces))
     return res
 
 

@@ -4,25 +4,24 @@ DIR/puzzle.json (one form), DIR/report.json, DIR/<shape>.png and
 DIR/overview.png on success; DIR/partial/ (report.json, and for the tree its
 deepest partial construction: partial.json + picture) on failure, never
 DIR/puzzle.json. Everything is staged and moved into place only at the end
-(dissect.io.staged_output).
+(solver.outputs.write_run).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from dissect.io import staged_output, write_json_atomic
+from dissect.io import write_json_atomic
 from dissect.progress import Progress, warn
 
 from .interlock import Request, Result, failure_message, interlock, piece_sizes, summary, to_puzzle
 from .interlock_shape import load_shape
+from .outputs import write_run
 
 
 def run_interlock(spec: str, req: Request, out_dir, resolution: int = 16, up: str = "z",
                   voxel_size_mm: float = 8.0, quiet: bool = False) -> tuple[Result, str]:
     """Returns (result, failure message or ""). Raises InputError on bad input."""
     from .interlock import check_request
-    from .preview import form_image, puzzle_overview
-    from .puzzle import save
     from .verify import verify
 
     shape = load_shape(spec, resolution, up)
@@ -58,18 +57,8 @@ def run_interlock(spec: str, req: Request, out_dir, resolution: int = 16, up: st
     else:
         message = failure_message(res, req)
     res.report["failure"] = message or None
-    with staged_output(out_dir, stale=("partial",)) as tmp:
-        if res.labels is not None:
-            save(puzzle, tmp / "puzzle.json")
-            form_image(puzzle.forms[0].labels).save(tmp / f"{shape.name}.png")
-            puzzle_overview(puzzle).save(tmp / "overview.png")
-            write_json_atomic(tmp / "report.json", res.report)
-        else:
-            part = tmp / "partial"
-            part.mkdir()
-            write_json_atomic(part / "report.json", res.report)
-            if res.partial is not None:
-                _write_partial(res.partial, shape, req.pieces, part)
+    write_run(out_dir, puzzle if res.labels is not None else None, res.report,
+              None if res.partial is None else lambda part: _write_partial(res.partial, shape, req.pieces, part))
     return res, message
 
 
