@@ -4,7 +4,9 @@ and documented puzzle, in one directory.
 Stages run in order - design, verify, fab, sim, manual - and the run stops at
 the first one that fails, with one line naming the stage and what to change;
 the outputs of the stages before it stay. Every stage writes atomically, so
-Ctrl-C never leaves a half-written file.
+Ctrl-C never leaves a half-written file. When the design replaces the
+puzzle.json of an earlier build in the same directory, that build's fab/,
+sim/, sim.json and manual/ are removed first: they belong to the old puzzle.
 """
 from __future__ import annotations
 
@@ -47,6 +49,22 @@ def _bar(stage: str, quiet: bool) -> tuple[Progress, callable]:
     return bar, cb
 
 
+DOWNSTREAM = ("fab", "sim", "sim.json", "manual")   # what the stages after design write into DIR
+
+
+def _drop_downstream(out: Path) -> None:
+    """Remove the fab/sim/manual outputs of an earlier build in `out` once a
+    new design has replaced its puzzle.json: they describe another puzzle,
+    and a later stage that fails must not leave them beside the new one."""
+    import shutil
+    for name in DOWNSTREAM:
+        p = out / name
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p)
+        elif p.exists() or p.is_symlink():
+            p.unlink()
+
+
 def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer: str,
           out_dir, voxel_size_mm: float = 8.0, clearance_mm: float | None = None,
           quiet: bool = False, gif: bool = False) -> BuildResult:
@@ -73,6 +91,7 @@ def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer
         res.seconds[stage] = time.perf_counter() - t
         return value
 
+    before = (out / "puzzle.json").read_bytes() if (out / "puzzle.json").is_file() else None
     bar, cb = _bar("design", quiet)
     d = timed("design", lambda: run_design(mesh_a, mesh_b, params, resolution, up_a, up_b,
                                            voxel_size_mm, out, quiet=True, progress=cb))
@@ -83,6 +102,8 @@ def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer
                            "--resolution, another --seed or a longer --time-limit "
                            f"(partial result in {out}/partial/)", 1)
     res.puzzle = d.puzzle
+    if before is not None and (out / "puzzle.json").read_bytes() != before:
+        _drop_downstream(out)
 
     rep = timed("verify", lambda: verify(d.puzzle))
     if not rep["valid"]:

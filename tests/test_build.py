@@ -84,6 +84,23 @@ def test_a_failing_stage_is_named_and_earlier_outputs_stay(cli, tmp_path):
     assert not (out / "fab").exists() and not (out / "sim.json").exists()
 
 
+def test_a_new_design_drops_the_old_builds_later_outputs(cli, tmp_path):
+    """A DIR holding a complete earlier build of another puzzle: the new
+    design replaces puzzle.json, its fab stage fails, and the old fab/, sim
+    and manual/ are gone rather than left beside the new puzzle."""
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "puzzle.json").write_text('{"old": true}')
+    for d in ("fab", "sim", "manual"):
+        (out / d).mkdir()
+        (out / d / "old.txt").write_text("from the earlier build")
+    (out / "sim.json").write_text("{}")
+    r = cli("build", *_bricks(tmp_path), "--printer", "prusa-mini", "--voxel-size", "200", "--quiet", "-o", out)
+    assert r.returncode == 2
+    assert '"old"' not in (out / "puzzle.json").read_text()
+    assert not any((out / name).exists() for name in ("fab", "sim", "sim.json", "manual"))
+
+
 def test_ctrl_c_leaves_no_half_written_file(tmp_path):
     import signal
     import subprocess
