@@ -110,9 +110,17 @@ which no corresponding piece can grow into without a noticeable deletion. Tried 
 puzzle (docs/solver.md, all selectable Params, off by default): seeding on the skins first, dead-end
 backjumping, restarts, 2-3x deletion budgets; each moves the deepest level by about one piece, within
 the spread between seeds. Faster search alone would not close the gap either (a pair-seed cache tripled
-the candidates per minute with the same depths). Next: rank the early pieces by how well the remaining
-volumes still match (F is dominated by its deletion and volume-difference terms) and give deletion
-budgets per piece rather than per depth. Small pairs (tests/test_design.py, examples/) design in seconds."""
+the candidates per minute with the same depths), nor a better end: this run includes the exact end
+game (solver/endgame_exact.py, the last <= 4 pieces as one SAT formula once the tree below a node has
+failed), which finishes every small pair but none of these. Along the tree the remainders drift apart
+(torus-cube: mismatch 0.58 at the start, 0.44 after 6 pieces, 0.57-0.73 after 10; the cube deletes
+45-54 voxels against the torus's 27-38), and with 3 pieces left (146 and 128 voxels, best overlap 46)
+no three congruent pairs exist even with unlimited deletion. Requiring the mismatch to fall with each
+piece stops the tree at a third of its depth, and pieces at the full fair share (balance 1.0) or
+bounding the volume left change the depth by about one piece (docs/solver.md). What would close it:
+a construction step that keeps the two remainders alike, e.g. choosing each piece by the exact
+formula over a window of the next pieces rather than one at a time. Small pairs (tests/test_design.py,
+examples/) design in seconds."""
 
 
 def main():

@@ -45,6 +45,8 @@ class Params:
     dead_batches: int = 0          # >0: stop drawing further batches after this many batches with no valid child
     restart_nodes: int = 0         # >0: after this many node expansions without a deeper state, jump halfway up the tree
     backjump: int = 0              # >0: a dead end (no valid children) abandons the remaining siblings on this many levels above it
+    mismatch_slack: float = 0.0    # >0: reject pieces after which the remainders' mismatch exceeds root x (1 - i/m) + slack
+    rest_bound: bool = False       # reject pieces that leave more than (pieces left) x 1.4 M voxels
     size_min: float = 0.6          # piece size in [0.6 M, 1.4 M]
     size_max: float = 1.4
     valid_notice: float = 0.05     # alpha: deleted noticeability per piece < 0.05 M
@@ -56,6 +58,13 @@ class Params:
     last_notice: float = 0.05      # deleted noticeability allowed for the last piece R_n (x M)
     last_alignments: int = 1       # alignments tried for the last piece
     trim_last: bool = False        # cut an oversized last piece down by deleting internal voxels
+    exact_end: int = 0             # >1: with up to this many pieces left, solve the rest exactly (solver.endgame_exact)
+    exact_first: bool = False      # ... at the node itself (True) or once the tree below it has failed (False)
+    exact_end_notice: float = 1.5  # ... deleting at most this x M of noticeability
+    exact_end_conflicts: int = 30000    # ... conflicts to find a first puzzle (deterministic budget)
+    exact_end_improve: int = 100000     # ... further conflicts to delete less
+    exact_end_transforms: int = 48      # ... candidate alignments per piece
+    exact_hold: bool = True        # ... each new piece alone blocked along all six directions
     exact_gi: bool = True          # also check each intermediate assembly exactly
     # 5.5 post-process
     post_tries: int = 10           # tries per deleted voxel
@@ -88,4 +97,5 @@ EXTENSIONS = dict(
     rank_exact=True,                                # F3 on each candidate's own R_i
     endgame=True, last_alignments=3, trim_last=True, last_notice=1.5,   # the last pieces
     notice_ramp=4.0,                                # deletion budgets grow to 5x for the last pieces
+    exact_end=4,                                    # a failed subtree with <= 4 pieces left is finished exactly
 )

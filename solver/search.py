@@ -47,6 +47,8 @@ class Stats:
     rejected: Counter = field(default_factory=Counter)
     final_attempts: int = 0
     endgame_attempts: int = 0
+    exact_end_attempts: int = 0
+    exact_end_conflicts: int = 0
     coblocking_structures: int = 0
     seconds: Counter = field(default_factory=Counter)
     depth_nodes: Counter = field(default_factory=Counter)
@@ -58,6 +60,8 @@ class Stats:
                 "rejected": dict(sorted(self.rejected.items())),
                 "last_piece_attempts": self.final_attempts,
                 "endgame_attempts": self.endgame_attempts,
+                "exact_end_attempts": self.exact_end_attempts,
+                "exact_end_conflicts": self.exact_end_conflicts,
                 "coblocking_structures": self.coblocking_structures,
                 "seconds_by_step": {k: round(v, 3) for k, v in sorted(self.seconds.items())},
                 "nodes_by_depth": dict(sorted(self.depth_nodes.items())),
@@ -130,6 +134,8 @@ def validate(state: State, build: Build, inp: Inputs, params: Params) -> tuple[b
         rest = int(build.r[k].sum())
         if rest < left * params.size_min * M:
             return False, "remaining volume too small"
+        if params.rest_bound and rest > left * params.size_max * M:
+            return False, "remaining volume too large"
         if not is_connected(build.r[k]):
             return False, "remaining volume disconnected"
         # piece leaves along d_i without touching R_i
@@ -336,9 +342,18 @@ def _candidate(state, inp, params, rng, stats, R, ao, O, seed, seen) -> Child | 
     if not ok:
         stats.rejected["validity: " + why] += 1
         return None
-    stats.accepted += 1
     partners = (res.options[0].partner, res.options[1].partner)
     child, rec = apply_build(state, build, partners)
+    if params.mismatch_slack > 0 and state.align is not None:
+        # our extension: the remaining volumes must keep getting more alike
+        # (their mismatch under the node's alignment falls in proportion to
+        # the pieces placed), so the tree turns back early instead of
+        # wandering deep into remainders no end game can match
+        allowed = inp.root_mismatch * (1.0 - child.n / inp.m) + params.mismatch_slack
+        if mismatch_fraction(child, state.align) > allowed:
+            stats.rejected["validity: remaining volumes drift apart"] += 1
+            return None
+    stats.accepted += 1
     return Child(rank(child, build, inp, O, params, state.align), child, rec)
 
 
@@ -528,16 +543,61 @@ def mismatch_count(state: State, params: Params) -> int:
     return int(R[0].sum() + R[1].sum() - 2 * ov)
 
 
+def mismatch_fraction(state: State, T: Transform) -> float:
+    """Share of the voxels of both remaining volumes outside their overlap
+    under alignment T (0: the two are the same shape there)."""
+    R = (state.remain(0), state.remain(1))
+    V0 = np.argwhere(R[0])
+    total = len(V0) + int(R[1].sum())
+    if not total:
+        return 0.0
+    ov = int(gather(R[1], T.fwd(V0), False).sum())
+    return (total - 2 * ov) / total
+
+
 def _rng_for(params: Params, path) -> np.random.Generator:
     """The generator of the tree node at `path` (child indices from the root):
     a node's draws do not depend on the order nodes are visited in."""
     return np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=tuple(path)))
 
 
-def _complete(child: State, inp: Inputs, params: Params, stats: Stats) -> State | None:
+def exact_end(child: State, inp: Inputs, params: Params, stats: Stats, deadline: float,
+              best: State | None = None) -> State | None:
+    """The last m - n pieces by the exact search of solver.endgame_exact.
+    Raises TimeLimit(best) when the deadline passes."""
+    from .endgame_exact import EndTimeLimit, finish
+    k = inp.m - child.n
+    stats.exact_end_attempts += 1
+    t = time.perf_counter()
+    try:
+        r = finish(child, k, int(np.ceil(params.size_min * inp.M)), int(params.size_max * inp.M), inp.notice,
+                   int(params.exact_end_notice * inp.M * 4), params.exact_end_conflicts,
+                   params.exact_end_improve, deadline, params.exact_end_transforms, params.exact_hold)
+    except EndTimeLimit:
+        raise TimeLimit(best)
+    finally:
+        stats.seconds["exact end game"] += time.perf_counter() - t
+    stats.exact_end_conflicts += r.conflicts
+    if r.state is None:
+        stats.rejected[f"exact end game ({k} pieces): {r.why}"] += 1
+    return r.state
+
+
+def _exact_applies(state: State, inp: Inputs, params: Params) -> bool:
+    return params.exact_end >= 2 and 2 <= inp.m - state.n <= params.exact_end
+
+
+def _complete(child: State, inp: Inputs, params: Params, stats: Stats,
+              deadline: float = float("inf"), best: State | None = None) -> State | None:
     """The whole puzzle from a state one piece short (the last piece, 5.4) or,
-    with params.endgame, two pieces short; None when that fails or the state
-    is not that deep."""
+    with params.endgame, two pieces short, or with params.exact_end up to
+    that many pieces short (solver.endgame_exact, tried first); None when that
+    fails or the state is not that deep. Raises TimeLimit(best) when the
+    deadline passes."""
+    if params.exact_first and _exact_applies(child, inp, params):
+        done = exact_end(child, inp, params, stats, deadline, best)
+        if done is not None:
+            return done
     if child.n == inp.m - 1:
         return last_piece(child, inp, params, stats)
     if params.endgame and child.n == inp.m - 2:
@@ -568,7 +628,7 @@ def beam_search(inp: Inputs, state: State, params: Params, stats: Stats, progres
         scored = []
         for c, path in kids:
             child = c.state
-            final = _complete(child, inp, params, stats)
+            final = _complete(child, inp, params, stats, deadline, best)
             if final is not None:
                 return final
             if child.n == inp.m - 1:
@@ -593,6 +653,9 @@ def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=Non
         return beam_search(inp, state, params, stats, progress)
     deadline = time.monotonic() + params.time_limit
     best = state
+    if params.mismatch_slack > 0:
+        T, _ = best_overlap(state.remain(0), state.remain(1), radius=params.overlap_radius)
+        inp.root_mismatch = mismatch_fraction(state, T)
     # Each frame: (state, children list, next child index, path)
     try:
         root_children = expand(state, inp, params, _rng_for(params, [0]), stats, deadline)
@@ -609,6 +672,12 @@ def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=Non
             since = 0
         node, kids, idx, path = stack.pop()
         if idx >= len(kids):
+            if not params.exact_first and _exact_applies(node, inp, params):
+                # the subtree below this node failed: finish it exactly
+                # instead (the tree's own puzzles, found first, delete less)
+                final = exact_end(node, inp, params, stats, deadline, best)
+                if final is not None:
+                    return final
             stats.backtracks += 1
             continue
         stack.append((node, kids, idx + 1, path))
@@ -619,7 +688,7 @@ def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=Non
             since = 0
         if progress:
             progress(child.n, stats)
-        final = _complete(child, inp, params, stats)
+        final = _complete(child, inp, params, stats, deadline, best)
         if final is not None:
             return final
         if child.n == inp.m - 1:
