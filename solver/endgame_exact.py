@@ -391,6 +391,8 @@ def finish(state: State, k: int, lo: int, hi: int, notice, budget: int, max_conf
     EndTimeLimit when `deadline` (time.monotonic()) passes."""
     from pysat.card import ITotalizer
     from pysat.solvers import Solver
+    if time.monotonic() > deadline:
+        raise EndTimeLimit()
     R = (state.remain(0), state.remain(1))
     Ts = candidate_transforms(R[0], R[1], lo, limit=transforms)
     if not Ts:

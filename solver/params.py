@@ -64,6 +64,7 @@ class Params:
     exact_end_conflicts: int = 30000    # ... conflicts to find a first puzzle (deterministic budget)
     exact_end_improve: int = 100000     # ... further conflicts to delete less
     exact_end_transforms: int = 48      # ... candidate alignments per piece
+    exact_end_voxels: int = 250    # ... only while each remaining volume has at most this many voxels
     exact_hold: bool = True        # ... each new piece alone blocked along all six directions
     exact_gi: bool = True          # also check each intermediate assembly exactly
     # 5.5 post-process

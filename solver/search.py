@@ -567,6 +567,11 @@ def exact_end(child: State, inp: Inputs, params: Params, stats: Stats, deadline:
     Raises TimeLimit(best) when the deadline passes."""
     from .endgame_exact import EndTimeLimit, finish
     k = inp.m - child.n
+    if max(int(child.remain(0).sum()), int(child.remain(1).sum())) > params.exact_end_voxels:
+        # the formula grows with voxels x piece size; beyond this, one solver
+        # chunk takes seconds and no first puzzle was found within budget
+        stats.rejected["exact end game: remaining volume too large"] += 1
+        return None
     stats.exact_end_attempts += 1
     t = time.perf_counter()
     try:
