@@ -56,13 +56,9 @@ def _drop_downstream(out: Path) -> None:
     """Remove the fab/sim/manual outputs of an earlier build in `out` once a
     new design has replaced its puzzle.json: they describe another puzzle,
     and a later stage that fails must not leave them beside the new one."""
-    import shutil
+    from .io import remove_path
     for name in DOWNSTREAM:
-        p = out / name
-        if p.is_dir() and not p.is_symlink():
-            shutil.rmtree(p)
-        elif p.exists() or p.is_symlink():
-            p.unlink()
+        remove_path(out / name)
 
 
 def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer: str,

@@ -72,6 +72,14 @@ def _merge_into(src: Path, dst: Path) -> None:
             os.replace(entry, target)
 
 
+def remove_path(p: Path) -> None:
+    """Delete a file, symlink or directory tree; nothing when it is absent."""
+    if p.is_dir() and not p.is_symlink():
+        shutil.rmtree(p)
+    elif p.exists() or p.is_symlink():
+        p.unlink()
+
+
 @contextlib.contextmanager
 def staged_output(final_dir, stale=()):
     """Yield a temporary directory beside `final_dir`; on success move its
@@ -93,11 +101,7 @@ def staged_output(final_dir, stale=()):
         fresh = {e.name for e in tmp.iterdir()}
         _merge_into(tmp, final_dir)
         for name in stale:
-            old = final_dir / name
-            if name not in fresh and (old.exists() or old.is_symlink()):
-                if old.is_dir() and not old.is_symlink():
-                    shutil.rmtree(old)
-                else:
-                    old.unlink()
+            if name not in fresh:
+                remove_path(final_dir / name)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -45,7 +45,7 @@ import numpy as np
 
 from .blocking import DIR_PAIRS, blocking_graphs, gi_fast, removable
 from .grid import DIR_VECTORS, ROT_DIR, ROTATIONS, is_connected
-from .interlock_sat import CHUNK_CONFLICTS, SOLVER, ClauseBuilder, _conflicts
+from .interlock_sat import CHUNK_CONFLICTS, SOLVER, ClauseBuilder, _conflicts, face_neighbours
 from .state import DELETED, PieceRecord, State, Transform, gather
 
 NOTICE_STEPS = 4   # N(v) is counted in quarters: a fully noticeable voxel weighs 4
@@ -113,9 +113,9 @@ class EndFormula(ClauseBuilder):
             self.idx.append(idx)
             self.X.append(self.new(len(vox) * k).reshape(len(vox), k))
         # the shared encodings (connectivity, sizes) run on model 0
-        self.occ, self.N, self.m, self.x = lab[0] == 0, len(self.vox[0]), k, self.X[0]
+        self.N, self.m, self.x = len(self.vox[0]), k, self.X[0]
         self.lo, self.hi = lo, hi
-        self.nbrs = self._neighbours_of(0)
+        self.nbrs = face_neighbours(self.vox[0], self.idx[0])
         self.cost_lits: list[int] = []
         for f in (0, 1):
             self._partition(f, notice[f])
@@ -133,16 +133,6 @@ class EndFormula(ClauseBuilder):
                 self._held(f)
 
     # -- helpers
-    def _neighbours_of(self, f: int) -> list[list[int]]:
-        dims = np.array(self.labs[f].shape)
-        out = []
-        for p in self.vox[f]:
-            q = p + DIR_VECTORS
-            ok = np.all((q >= 0) & (q < dims), axis=1)
-            j = self.idx[f][tuple(q[ok].T)]
-            out.append(sorted(int(u) for u in j if u >= 0))
-        return out
-
     def _lookup(self, f: int, pts: np.ndarray) -> np.ndarray:
         """Voxel index in model f's remaining volume of each point, -1 if none."""
         return gather(self.idx[f], pts, -1)
@@ -174,7 +164,7 @@ class EndFormula(ClauseBuilder):
                     self.add([-self.t[j, a], -self.t[j, b]])
         for c, T in enumerate(self.Ts):
             to1 = self._lookup(1, T.fwd(self.vox[0]))
-            to0 = self._lookup(0, np.rint(T.inv(self.vox[1])).astype(np.int64))
+            to0 = self._lookup(0, T.inv(self.vox[1]))
             for j in range(self.k):
                 tl = int(self.t[j, c])
                 for src, dst, Xs, Xd in ((0, to1, self.X[0], self.X[1]), (1, to0, self.X[1], self.X[0])):

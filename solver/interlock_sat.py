@@ -108,6 +108,19 @@ class ExactStats:
                 "cuts": self.cuts, "portfolio": self.portfolio, "winner": self.winner, "seconds": {k: round(v, 3) for k, v in sorted(self.seconds.items())}}
 
 
+def face_neighbours(vox: np.ndarray, idx: np.ndarray) -> list[list[int]]:
+    """Face neighbours of each voxel vox[v], as indices into vox; idx is the
+    grid of those indices (-1 elsewhere)."""
+    out = []
+    dims = np.array(idx.shape)
+    for p in vox:
+        q = p + DIR_VECTORS
+        ok = np.all((q >= 0) & (q < dims), axis=1)
+        j = idx[tuple(q[ok].T)]
+        out.append(sorted(int(u) for u in j if u >= 0))
+    return out
+
+
 class ClauseBuilder:
     """Variable numbering and the encodings shared by the exact searches (this
     module and solver.endgame_exact). Subclasses set, for the shape being cut:
@@ -126,15 +139,7 @@ class ClauseBuilder:
         self.clauses.append([int(v) for v in clause])
 
     def _neighbours(self) -> list[list[int]]:
-        """Face neighbours (voxel indices) of each voxel of self.vox in self.occ."""
-        out = []
-        dims = np.array(self.occ.shape)
-        for p in self.vox:
-            q = p + DIR_VECTORS
-            ok = np.all((q >= 0) & (q < dims), axis=1)
-            j = self.idx[tuple(q[ok].T)]
-            out.append(sorted(int(u) for u in j if u >= 0))
-        return out
+        return face_neighbours(self.vox, self.idx)
 
     def _connectivity(self):
         """Each piece a tree rooted at its lowest-numbered voxel (see module doc)."""

@@ -45,7 +45,6 @@ class Params:
     dead_batches: int = 0          # >0: stop drawing further batches after this many batches with no valid child
     restart_nodes: int = 0         # >0: after this many node expansions without a deeper state, jump halfway up the tree
     backjump: int = 0              # >0: a dead end (no valid children) abandons the remaining siblings on this many levels above it
-    mismatch_slack: float = 0.0    # >0: reject pieces after which the remainders' mismatch exceeds root x (1 - i/m) + slack
     rest_bound: bool = False       # reject pieces that leave more than (pieces left) x 1.4 M voxels
     size_min: float = 0.6          # piece size in [0.6 M, 1.4 M]
     size_max: float = 1.4

@@ -342,18 +342,9 @@ def _candidate(state, inp, params, rng, stats, R, ao, O, seed, seen) -> Child | 
     if not ok:
         stats.rejected["validity: " + why] += 1
         return None
+    stats.accepted += 1
     partners = (res.options[0].partner, res.options[1].partner)
     child, rec = apply_build(state, build, partners)
-    if params.mismatch_slack > 0 and state.align is not None:
-        # our extension: the remaining volumes must keep getting more alike
-        # (their mismatch under the node's alignment falls in proportion to
-        # the pieces placed), so the tree turns back early instead of
-        # wandering deep into remainders no end game can match
-        allowed = inp.root_mismatch * (1.0 - child.n / inp.m) + params.mismatch_slack
-        if mismatch_fraction(child, state.align) > allowed:
-            stats.rejected["validity: remaining volumes drift apart"] += 1
-            return None
-    stats.accepted += 1
     return Child(rank(child, build, inp, O, params, state.align), child, rec)
 
 
@@ -543,18 +534,6 @@ def mismatch_count(state: State, params: Params) -> int:
     return int(R[0].sum() + R[1].sum() - 2 * ov)
 
 
-def mismatch_fraction(state: State, T: Transform) -> float:
-    """Share of the voxels of both remaining volumes outside their overlap
-    under alignment T (0: the two are the same shape there)."""
-    R = (state.remain(0), state.remain(1))
-    V0 = np.argwhere(R[0])
-    total = len(V0) + int(R[1].sum())
-    if not total:
-        return 0.0
-    ov = int(gather(R[1], T.fwd(V0), False).sum())
-    return (total - 2 * ov) / total
-
-
 def _rng_for(params: Params, path) -> np.random.Generator:
     """The generator of the tree node at `path` (child indices from the root):
     a node's draws do not depend on the order nodes are visited in."""
@@ -658,9 +637,6 @@ def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=Non
         return beam_search(inp, state, params, stats, progress)
     deadline = time.monotonic() + params.time_limit
     best = state
-    if params.mismatch_slack > 0:
-        T, _ = best_overlap(state.remain(0), state.remain(1), radius=params.overlap_radius)
-        inp.root_mismatch = mismatch_fraction(state, T)
     # Each frame: (state, children list, next child index, path)
     try:
         root_children = expand(state, inp, params, _rng_for(params, [0]), stats, deadline)

@@ -58,7 +58,6 @@ class Inputs:
     M: float                                  # desired voxels per piece
     diag: tuple[float, float]                 # bounding-box diagonals (voxels)
     boundary: tuple[np.ndarray, np.ndarray]   # boundary voxels of the originals
-    root_mismatch: float = 1.0                # mismatch_fraction of the inputs (search.py)
 
 
 @dataclass
