@@ -149,19 +149,23 @@ def contacts(mask: np.ndarray, pts: np.ndarray) -> np.ndarray:
 
 def coexpand(build: Build, ao: tuple, notice: tuple, target: float, omega: float,
              rng: np.random.Generator, notice_budget: float = np.inf, compact: float = 0.0,
-             guard: bool = False, O: tuple | None = None, mismatch: float = 0.0) -> int:
+             guard: bool = False, O: tuple | None = None, mismatch: float = 0.0,
+             allow: np.ndarray | None = None) -> int:
     """Grow `build` in place until it has >= target voxels (or cannot grow).
 
     `compact` > 0 multiplies E by 1 + compact * (6 - faces touching the piece) / 5.
     Candidates whose deletions alone would take the piece's deleted
     noticeability past `notice_budget` are skipped: co-cleaning would discard
     the piece for it anyway (0.05 M), so drawing them only wastes the
-    candidate. Returns the number of growth steps."""
+    candidate. With `allow` (model-0 mask) the piece grows only inside it.
+    Returns the number of growth steps."""
     steps = 0
     spent = float(notice[0][build.deleted[0]].sum() + notice[1][build.deleted[1]].sum())
     banned: set[tuple] = set()
     while build.size < target:
         cand = build.frontier()
+        if allow is not None and len(cand):
+            cand = cand[allow[tuple(cand.T)]]
         if banned and len(cand):
             cand = cand[[tuple(c) not in banned for c in cand.tolist()]]
         if len(cand) == 0:

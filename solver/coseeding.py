@@ -44,6 +44,7 @@ class Seed:
     score: float             # S(v1, v2)
     variant: int             # which sign ambiguity (0..3)
     rank: int = 0            # rank of the seed pair by S(v1, v2)
+    region: np.ndarray | None = None   # region seeds: co-expansion stays inside this mask (model 0)
 
 
 def clear_directions(R: np.ndarray) -> np.ndarray:
@@ -384,3 +385,81 @@ def orphan_seeds(R: tuple, X: tuple, S0: np.ndarray, T: Transform, count: int, r
         if len(out) >= per_transform:
             break
     return out
+
+
+def common_regions(R: tuple, tab: ColumnTables, cap: int, transforms: list[Transform], first_only: bool = False):
+    """Room for a whole piece (our extension to 5.2): for each alignment T
+    (model 0 -> model 1) and extraction direction d0, the voxels p of R0 with
+    T(p) in R1 whose columns (section 5.2) delete nothing noticeable in either
+    model; yields (index of T, d0, component mask) for each face-connected
+    component of at least `cap` voxels (only the first per T if first_only)."""
+    from .state import gather
+    R0, R1 = R
+    P0 = np.argwhere(R0)
+    if not len(P0) or cap <= 0:
+        return
+    for ti, T in enumerate(transforms):
+        pts = P0[gather(R1, T.fwd(P0), False)]
+        if len(pts) < cap:
+            continue
+        found = False
+        for d0 in range(6):
+            ok = pts[column_deletion(tab, T, d0, pts) <= 1e-9]
+            if len(ok) < cap:
+                continue
+            grid = np.zeros(R0.shape, bool)
+            grid[tuple(ok.T)] = True
+            lab, n = ndimage.label(grid, FACE6)
+            sizes = np.bincount(lab.ravel(), minlength=n + 1)
+            for c in np.flatnonzero(sizes[1:] >= cap) + 1:
+                yield ti, d0, lab == c
+                found = True
+                if first_only:
+                    break
+            if found and first_only:
+                break
+
+
+def region_seeds(R: tuple, tab: ColumnTables, S0: np.ndarray, cap: int, count: int,
+                 transforms: list[Transform], rank0: int = 0) -> list[Seed]:
+    """Seeds inside common regions (our extension to 5.2): one seed per
+    component of `common_regions`, its boundary voxel of R0 with the highest
+    S(v) (eq. 3, hard voxels first); the `count` components with the highest
+    such S(v) are returned, each with its component as the region that
+    co-expansion keeps to (so the piece deletes nothing noticeable). The alignments are e.g. the largest overlaps
+    found by FFT (`gridops.candidate_transforms`).
+
+    The paper pairs seed voxels first and takes T from the pair, which late
+    in the construction misses most such regions: on a sofa-chair state with
+    6 pieces left, 741 of 5760 (T, d) have a component of >= 0.6 M voxels."""
+    R0 = R[0]
+    bnd = R0 & ~ndimage.binary_erosion(R0, FACE6)
+    opts = []
+    for ti, d0, comp in common_regions(R, tab, cap, transforms):
+        edge = comp & bnd
+        if not edge.any():
+            continue
+        score = np.where(edge, S0, -np.inf)
+        v = np.array(np.unravel_index(int(np.argmax(score)), R0.shape))
+        opts.append((-float(score[tuple(v)]), ti, d0, v, comp))
+    opts.sort(key=lambda o: o[:3])
+    out = []
+    for rank, (negs, ti, d0, v, comp) in enumerate(opts[:count]):
+        T = transforms[ti]
+        out.append(Seed((v, T.fwd(v[None])[0]), (int(d0), int(T.dir_fwd(d0))), T, -negs, 5, rank0 + rank,
+                        comp))
+    return out
+
+
+def room_share(R: tuple, notice: tuple, cap: int, per_rotation: int) -> float:
+    """Share of the best alignments (`per_rotation` translations for each of
+    the 24 rotations, by FFT overlap) that leave room for a whole piece of
+    `cap` voxels in the two remaining volumes (`common_regions`): a measure
+    of how alike R^1 and R^2 still are, piece by piece."""
+    from .gridops import candidate_transforms
+    Ts = candidate_transforms(R[0], R[1], cap, per_rotation, 24 * per_rotation)
+    if not Ts:
+        return 0.0
+    tab = column_tables(R, notice)
+    hits = {ti for ti, _, _ in common_regions(R, tab, cap, Ts, first_only=True)}
+    return len(hits) / (24.0 * per_rotation)

@@ -46,6 +46,7 @@ import numpy as np
 from .blocking import DIR_PAIRS, blocking_graphs, gi_fast, removable
 from .grid import DIR_VECTORS, ROT_DIR, ROTATIONS, is_connected
 from .interlock_sat import CHUNK_CONFLICTS, SOLVER, ClauseBuilder, _conflicts, face_neighbours
+from .gridops import candidate_transforms
 from .state import DELETED, PieceRecord, State, Transform, gather
 
 NOTICE_STEPS = 4   # N(v) is counted in quarters: a fully noticeable voxel weighs 4
@@ -61,37 +62,6 @@ class EndResult:
     why: str                 # "" on success, else why there is no puzzle
     conflicts: int = 0
     cost: int | None = None  # noticeable deletions of the model, in quarters of N
-
-
-def candidate_transforms(R0: np.ndarray, R1: np.ndarray, lo: int, per_rotation: int = 3,
-                         limit: int = 24) -> list[Transform]:
-    """The alignments model 0 -> model 1 under which at least `lo` voxels of
-    R0 land in R1: for each of the 24 rotations the `per_rotation` best
-    translations (overlap counted for every translation at once by FFT
-    correlation), the `limit` best overall, largest overlap first."""
-    from scipy.signal import correlate
-    V0 = np.argwhere(R0)
-    if not len(V0) or not R1.any():
-        return []
-    R1f = R1.astype(float)
-    found = []
-    for r, rot in enumerate(ROTATIONS):
-        P = V0 @ rot.T
-        o = -P.min(0)
-        P = P + o
-        A = np.zeros(tuple(P.max(0) + 1))
-        A[tuple(P.T)] = 1.0
-        C = np.rint(correlate(R1f, A, mode="full", method="fft")).astype(np.int64)
-        best = np.argsort(-C, axis=None, kind="stable")[:per_rotation]
-        for flat in best:
-            kk = np.array(np.unravel_index(flat, C.shape))
-            cnt = int(C[tuple(kk)])
-            if cnt < lo:
-                continue
-            t = o + kk - (np.array(A.shape) - 1)
-            found.append((-cnt, r, int(flat), Transform(rot.astype(np.int64), t.astype(np.int64))))
-    found.sort(key=lambda c: c[:3])
-    return [c[3] for c in found[:limit]]
 
 
 class EndFormula(ClauseBuilder):

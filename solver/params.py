@@ -21,6 +21,10 @@ class Params:
     free_compat: bool = False      # rank room to grow by the incompatibility it consumes
     orphan_transforms: int = 0     # >0: also try pieces under the k best orphan-matching transforms
     skin_seeds: float = 0.0        # >0: this fraction of the L seed candidates come from outside the overlap (O < 1/2), their pairs first
+    region_seeds: int = 0          # >0: when too few paired seeds give valid pieces, up to this many seeds in common regions
+    region_per_rotation: int = 4   # ... over the best translations per rotation (FFT overlap)
+    room_weight: float = 0.0       # >0: F -= this x the share of alignments with room for a piece (coseeding.room_share)
+    region_batch: int = 0          # ... after this many batches of paired seeds (0: after all of them)
     pairs_per_seed: int = 0        # 0: as the paper (no limit); >0: at most this many pairs per seed voxel
     omega: float = 0.5             # omega of E(u1, u2)
     early_abort: float = 0.0       # drop pieces below early_abort x size_min x M after co-expanding
@@ -64,6 +68,7 @@ class Params:
     exact_end_improve: int = 100000     # ... further conflicts to delete less
     exact_end_transforms: int = 48      # ... candidate alignments per piece
     exact_end_voxels: int = 250    # ... only while each remaining volume has at most this many voxels
+    exact_end_total: int = 0       # ... at most this many conflicts over the whole run (0: no limit)
     exact_hold: bool = True        # ... each new piece alone blocked along all six directions
     exact_gi: bool = True          # also check each intermediate assembly exactly
     # 5.5 post-process
@@ -98,4 +103,5 @@ EXTENSIONS = dict(
     endgame=True, last_alignments=3, trim_last=True, last_notice=1.5,   # the last pieces
     notice_ramp=4.0,                                # deletion budgets grow to 5x for the last pieces
     exact_end=4,                                    # a failed subtree with <= 4 pieces left is finished exactly
+    region_seeds=10,                                # seeds in common regions when paired seeds run dry
 )

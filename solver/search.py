@@ -24,8 +24,9 @@ from .blocking import blocking_graphs, gi_fast, removable
 from .cocleaning import coclean, deleted_notice
 from .coexpanding import Build, coexpand
 from .coseeding import (candidates, column_tables, orphan_seeds, orphan_transforms, pair_seeds,
-                        rank_pairs)
+                        rank_pairs, region_seeds, room_share)
 from .grid import ahead, is_connected, shift
+from .gridops import candidate_transforms
 from .metrics import (accessibility, best_overlap, compactness, compatibility, seed_suitability)
 from .params import Params
 from .stabilize import stabilize
@@ -50,6 +51,8 @@ class Stats:
     exact_end_attempts: int = 0
     exact_end_conflicts: int = 0
     coblocking_structures: int = 0
+    region_candidates: int = 0
+    region_valid: int = 0
     seconds: Counter = field(default_factory=Counter)
     depth_nodes: Counter = field(default_factory=Counter)
     depth_valid: Counter = field(default_factory=Counter)
@@ -63,6 +66,8 @@ class Stats:
                 "exact_end_attempts": self.exact_end_attempts,
                 "exact_end_conflicts": self.exact_end_conflicts,
                 "coblocking_structures": self.coblocking_structures,
+                "region_candidates": self.region_candidates,
+                "region_valid": self.region_valid,
                 "seconds_by_step": {k: round(v, 3) for k, v in sorted(self.seconds.items())},
                 "nodes_by_depth": dict(sorted(self.depth_nodes.items())),
                 "valid_by_depth": dict(sorted(self.depth_valid.items()))}
@@ -185,7 +190,13 @@ def rank(child: State, build: Build, inp: Inputs, O: tuple, params: Params, alig
         if R[k].any():
             A = accessibility(R[k], params.access_alpha, params.access_j)
             F3 += float((A * O[k])[R[k]].sum() / R[k].sum())
-    return params.w1 * F1 + params.w2 * F2 - params.w3 * F3
+    F = params.w1 * F1 + params.w2 * F2 - params.w3 * F3
+    if params.room_weight > 0 and inp.m - child.n >= 2:
+        # our extension: prefer pieces that leave room for further pieces in
+        # both remaining volumes (coseeding.room_share)
+        cap = int(np.ceil(params.size_min * inp.M))
+        F -= params.room_weight * room_share(R, inp.notice, cap, params.region_per_rotation)
+    return F
 
 
 def ramp(state: State, inp: Inputs, params: Params) -> float:
@@ -231,6 +242,19 @@ def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, 
     out: list[Child] = []
     seen = set()
     cap = int(np.ceil(params.room_fraction * params.size_min * inp.M))
+
+    def attempt(seeds) -> int:
+        """Try each seed as a candidate piece; the valid ones join `out`."""
+        valid = 0
+        for seed in seeds:
+            if time.monotonic() > deadline:
+                raise TimeLimit(None)
+            child = _candidate(state, inp, params, rng, stats, R, ao, O, seed, seen)
+            if child is not None:
+                out.append(child)
+                valid += 1
+        return valid
+
     if params.orphan_transforms > 0 and state.align is not None:
         # our extension: pieces that carry voxels without a counterpart in one
         # shape onto voxels without one in the other, found by correlating the
@@ -243,12 +267,26 @@ def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, 
         for rank, (T, cnt) in enumerate(found):
             with _Timer(stats, "orphans"):
                 seeds = orphan_seeds(R, X, S[0], T, cnt, -1 - rank, tabs, cap)
-            for seed in seeds:
-                if time.monotonic() > deadline:
-                    raise TimeLimit(None)
-                child = _candidate(state, inp, params, rng, stats, R, ao, O, seed, seen)
-                if child is not None:
-                    out.append(child)
+            attempt(seeds)
+    region_done = params.region_seeds <= 0
+
+    def region() -> None:
+        """Our extension: seeds inside the largest common regions of the two
+        remaining volumes over all alignments (coseeding.region_seeds), when
+        the paired seeds gave too few valid pieces."""
+        nonlocal region_done
+        region_done = True
+        if len(out) >= params.min_children:
+            return
+        with _Timer(stats, "coseeding"):
+            # room for a whole piece, since co-expansion stays inside the region
+            room = int(np.ceil(params.size_min * inp.M))
+            Ts = candidate_transforms(R[0], R[1], room, params.region_per_rotation, 24 * params.region_per_rotation)
+            tabs = tables if tables is not None else column_tables(R, inp.notice)
+            rs = region_seeds(R, tabs, S[0], room, params.region_seeds, Ts)
+        stats.region_candidates += len(rs)
+        stats.region_valid += attempt(rs)
+
     memo: dict = {}
     for batch in range(1 + params.extra_batches):
         # batch 0 is the paper's K seed pairs; further batches (our extension,
@@ -267,16 +305,15 @@ def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, 
                     seeds = pair_seeds(c0[i], c1[j], score, rank, rng, params.transform_rule, R, tables,
                                        O if params.free_compat else None, cap)
                     memo[rank] = seeds
-            for seed in seeds:
-                if time.monotonic() > deadline:
-                    raise TimeLimit(None)
-                child = _candidate(state, inp, params, rng, stats, R, ao, O, seed, seen)
-                if child is not None:
-                    out.append(child)
+            attempt(seeds)
+        if not region_done and batch + 1 >= params.region_batch >= 1:
+            region()
         if len(out) >= params.min_children:
             break
         if params.dead_batches > 0 and not out and batch + 1 >= params.dead_batches:
             break
+    if not region_done:
+        region()
     out.sort(key=lambda c: c.F)
     stats.depth_valid[state.n] += min(len(out), params.children)
     return out[: params.children]
@@ -314,7 +351,7 @@ def _candidate(state, inp, params, rng, stats, R, ao, O, seed, seen) -> Child | 
         build = Build.start(R, seed.T, seed.dirs, seed.voxels[0])
         coexpand(build, ao, inp.notice, expand_target(state, inp, params), params.omega, rng,
                  params.clean_notice * inp.M * ramp(state, inp, params), params.compact, params.guard_fragments, O,
-                 params.mismatch)
+                 params.mismatch, seed.region)
     if build.size < params.size_min * inp.M * params.early_abort:
         # our extension: a piece that stalled far below the minimum size is
         # dropped before the (costlier) cleaning and stabilization
@@ -550,6 +587,11 @@ def exact_end(child: State, inp: Inputs, params: Params, stats: Stats, deadline:
         # the formula grows with voxels x piece size; beyond this, one solver
         # chunk takes seconds and no first puzzle was found within budget
         stats.rejected["exact end game: remaining volume too large"] += 1
+        return None
+    if params.exact_end_total and stats.exact_end_conflicts >= params.exact_end_total:
+        # the run's budget for exact end games is spent (counted in
+        # conflicts, so the cut-off is the same on any machine)
+        stats.rejected["exact end game: run budget spent"] += 1
         return None
     stats.exact_end_attempts += 1
     t = time.perf_counter()

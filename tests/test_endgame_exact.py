@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from solver.design import design_models
-from solver.endgame_exact import EndTimeLimit, candidate_transforms, check_state, finish
+from solver.endgame_exact import EndTimeLimit, check_state, finish
+from solver.gridops import candidate_transforms
 from solver.grid import boundary
 from solver.params import Params
 from solver.search import Stats, make_inputs, search

@@ -99,3 +99,40 @@ def test_column_cost_by_hand():
     E = column_cost(col, ao0, ao1, n0, n1, omega=0.5)
     # sum A O over U^1 (2 voxels x 2) and U^2 (3 voxels x 3) + omega x 1 deleted x N(u2') = 0.4
     assert E[0] == pytest.approx(4 + 9 + 0.5 * 1 * 0.4)
+
+
+def test_region_seeds_find_the_common_block_and_respect_deletions():
+    """An L-shaped volume and the same volume turned 90 degrees about z: the
+    alignment that maps one onto the other leaves a common region of all 12
+    voxels, so its seeds map into R1 and take nothing noticeable."""
+    from solver.coseeding import column_deletion, column_tables, region_seeds
+    from solver.gridops import candidate_transforms
+    from solver.grid import ROTATIONS
+    R0 = np.zeros((5, 5, 3), bool)
+    R0[0:3, 0, 0:2] = True
+    R0[0, 0:3, 0:2] = True          # 5 columns x 2 layers = 10 voxels
+    rot = next(r for r in ROTATIONS if (r @ [1, 0, 0] == [0, 1, 0]).all() and (r @ [0, 0, 1] == [0, 0, 1]).all())
+    P1 = np.argwhere(R0) @ rot.T + [4, 1, 0]
+    R1 = np.zeros((6, 6, 3), bool)
+    R1[tuple(P1.T)] = True
+    notice = (np.where(R0, 1.0, 0.0), np.where(R1, 1.0, 0.0))
+    tab = column_tables((R0, R1), notice)
+    Ts = candidate_transforms(R0, R1, lo=6)
+    def overlap(T):
+        q = T.fwd(np.argwhere(R0))
+        ok = np.all((q >= 0) & (q < R1.shape), axis=1)
+        return int(R1[tuple(q[ok].T)].sum())
+    assert overlap(Ts[0]) == 10     # the L is symmetric: more than one rotation fits
+    S0 = np.where(R0, 1.0, 0.0)
+    seeds = region_seeds((R0, R1), tab, S0, cap=6, count=5, transforms=Ts)
+    assert seeds
+    for s in seeds:
+        v0, v1 = s.voxels
+        assert R0[tuple(v0)] and R1[tuple(v1)]
+        assert (s.T.fwd(v0[None])[0] == v1).all()
+        assert s.dirs[1] == s.T.dir_fwd(s.dirs[0])
+        assert column_deletion(tab, s.T, s.dirs[0], v0[None])[0] == 0
+    # a full alignment: along +z or -z the whole L comes out in one piece
+    assert any(overlap(s.T) == 10 and s.dirs[0] in (4, 5) for s in seeds)
+    # a room larger than the whole volume is never offered
+    assert region_seeds((R0, R1), tab, S0, cap=11, count=5, transforms=Ts) == []
