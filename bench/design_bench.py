@@ -100,26 +100,25 @@ TARGETS = """Targets (issue 3): every pair valid for at least 4 of 5 seeds, dele
 post-processing at most 3 % per form, construction + post-processing at most 60 s. Measured: {valid} of
 {runs} runs valid within {limit:.0f} s, so every target is missed on every pair, by the whole margin. The
 construction tree gets {lo:.0f}-{hi:.0f} % of the pieces placed (column "deepest piece") and then backtracks
-until the limit (the stool-dinosaur tree is exhausted instead). Why, measured on bunny-cube (seed 0,
-40 s, the report's search statistics, 2026-12-13, before the pair-seed cache): 1122 of 1560 candidate pieces (72 %) stall in
-co-expansion below 0.6 M, 113 are discarded by co-cleaning for deleting too much noticeable surface,
-129 backtracks; time goes to co-seeding 26.7 s, co-expansion 10.7 s, metrics 1.5 s, everything else
-under 1 s. The stalls come from the remaining volumes: they keep thin "skins" where the two models do
-not overlap (28-78 % of the voxels lie outside the best overlap, 47-78 % on four of the seven pairs),
-which no corresponding piece can grow into without a noticeable deletion. Tried without a valid
-puzzle (docs/solver.md, all selectable Params, off by default): seeding on the skins first, dead-end
-backjumping, restarts, 2-3x deletion budgets; each moves the deepest level by about one piece, within
-the spread between seeds. Faster search alone would not close the gap either (a pair-seed cache tripled
-the candidates per minute with the same depths), nor a better end: this run includes the exact end
-game (solver/endgame_exact.py, the last <= 4 pieces as one SAT formula once the tree below a node has
-failed), which finishes every small pair but none of these. Along the tree the remainders drift apart
-(torus-cube: mismatch 0.58 at the start, 0.44 after 6 pieces, 0.57-0.73 after 10; the cube deletes
-45-54 voxels against the torus's 27-38), and with 3 pieces left (146 and 128 voxels, best overlap 46)
-no three congruent pairs exist even with unlimited deletion. Requiring the mismatch to fall with each
-piece stops the tree at a third of its depth, and pieces at the full fair share (balance 1.0) or
-bounding the volume left change the depth by about one piece (docs/solver.md). What would close it:
-a construction step that keeps the two remainders alike, e.g. choosing each piece by the exact
-formula over a window of the next pieces rather than one at a time. Small pairs (tests/test_design.py,
+until the limit. Why: most candidates stall in co-expansion below 0.6 M (bunny-cube seed 0, 40 s: 1122 of
+1560; teapot-snail seed 0, 60 s, depths 18-21: 680 of 749), because along the tree the two remaining
+volumes drift apart (torus-cube: 0.58 of the voxels outside the best overlap at the start, 0.44 after 6
+pieces, 0.57-0.73 after 10) until there is no room left for a whole piece: on the deepest teapot-snail
+state (4 pieces left, 229 and 245 voxels) none of the 96 best alignments, in any of the 6 directions,
+leaves a common region of 0.6 M voxels that a piece could take without a noticeable deletion, and the
+exact end game (the last <= 4 pieces as one SAT formula, solver/endgame_exact.py) proves its formula
+unsatisfiable under the whole-volume alignments even with unlimited deletions. This run includes the
+region seeds (coseeding.region_seeds: seeds in such common regions over all alignments when paired seeds
+give too few valid pieces). Against the previous run of this benchmark without them (2026-12-13), the
+deepest piece went sofa-chair 12 -> 12, torus-cube 11 -> 11, bunny-cube 15 -> 16, stool-dinosaur 6 -> 10 (its
+tree was exhausted in 17-22 s before), bowl-bottle 10 -> 15, duck-teapot 15 -> 17, teapot-snail 20 -> 21; they
+do not stop the drift. Tried without a valid puzzle (docs/solver.md,
+all selectable): seeding on the skins first, backjumping, restarts, deletion budgets up to 13x the paper's, pieces at the
+full fair share, bounding the volume left, ranking children by the room they leave, unequal volumes with a
+free interior to delete, 600 s instead of 60 (same depths: depth-first search stays below the same dead
+nodes); each moves the deepest piece by about one. What would close it: a construction step that keeps the
+two remainders alike, e.g. choosing a window of the next pieces together, which the exact formula cannot
+yet do at these sizes (6 pieces left: no answer in 300000 conflicts, 127 s). Small pairs (tests/test_design.py,
 examples/) design in seconds."""
 
 
