@@ -136,3 +136,26 @@ def test_region_seeds_find_the_common_block_and_respect_deletions():
     assert any(overlap(s.T) == 10 and s.dirs[0] in (4, 5) for s in seeds)
     # a room larger than the whole volume is never offered
     assert region_seeds((R0, R1), tab, S0, cap=11, count=5, transforms=Ts) == []
+
+
+def test_coexpand_stays_inside_the_allowed_region():
+    """Co-expansion from a seed in a 6x6x2 slab (identity transform, out
+    along +z) grows to its target; restricted to one 3x6 half it stops at
+    that half's 36 voxels - the region seeds' guarantee of no deletion."""
+    from solver.coexpanding import Build, coexpand
+    from solver.grid import ROTATIONS
+    R = np.zeros((6, 6, 2), bool)
+    R[:, :, :] = True
+    T = Transform(ROTATIONS[0].astype(np.int64), np.zeros(3, np.int64))
+    ones = np.ones(R.shape)
+    ao, notice = (ones, ones), (np.zeros(R.shape), np.zeros(R.shape))
+    seed = np.array([0, 0, 1])
+    free = Build.start((R, R), T, (4, 4), seed)
+    coexpand(free, ao, notice, 60, 0.5, np.random.default_rng(0))
+    assert free.size >= 60
+    allow = np.zeros(R.shape, bool)
+    allow[:3] = True
+    kept = Build.start((R, R), T, (4, 4), seed)
+    coexpand(kept, ao, notice, 60, 0.5, np.random.default_rng(0), allow=allow)
+    assert kept.size == 36 and not (kept.p[0] & ~allow).any()
+    assert (kept.p[1] == kept.p[0]).all() and not kept.deleted[0].any()
