@@ -52,6 +52,9 @@ from .state import DELETED, PieceRecord, State, Transform, gather
 NOTICE_STEPS = 4   # N(v) is counted in quarters: a fully noticeable voxel weighs 4
 
 
+BIG_FORMULA = 200_000     # clauses; see `finish`
+
+
 class EndTimeLimit(Exception):
     """The run's deadline passed while the solver was working."""
 
@@ -358,6 +361,13 @@ def finish(state: State, k: int, lo: int, hi: int, notice, budget: int, max_conf
     if not Ts:
         return EndResult(None, "no alignment overlaps a piece's worth of voxels")
     f = EndFormula(state.lab, state.n, k, lo, hi, Ts, notice, hold)
+    # The clock is read between solver calls (pysat cannot interrupt
+    # CaDiCaL). Large formulas run about 2000 conflicts/s (torus-cube, 4
+    # pieces left), so they get shorter calls to keep --time-limit within
+    # about a second; the split depends on the formula only, so results stay
+    # the same on any machine (the small pairs' formulas, <= 63k clauses,
+    # keep the full chunk).
+    chunk = CHUNK_CONFLICTS if len(f.clauses) <= BIG_FORMULA else CHUNK_CONFLICTS // 5
     tot = None
     if f.cost_lits:   # rhs[b] is true when more than b quarters are deleted
         tot = ITotalizer(lits=f.cost_lits, ubound=min(budget + 1, len(f.cost_lits)), top_id=f.top)
@@ -379,7 +389,7 @@ def finish(state: State, k: int, lo: int, hi: int, notice, budget: int, max_conf
             while True:
                 if time.monotonic() > deadline:
                     raise EndTimeLimit()
-                s.conf_budget(CHUNK_CONFLICTS)
+                s.conf_budget(chunk)
                 res = s.solve_limited(assumptions=bound(limit))
                 calls += 1
                 used = _conflicts(s, calls)
@@ -398,7 +408,7 @@ def finish(state: State, k: int, lo: int, hi: int, notice, budget: int, max_conf
             # fewer noticeable deletions: bisect the bound, each probe with
             # an equal share of the improvement budget (an undecided probe
             # counts as infeasible, so the result depends on conflicts only)
-            lo_b, probe = 0, max(CHUNK_CONFLICTS, improve_conflicts // 6)
+            lo_b, probe = 0, max(chunk, improve_conflicts // 6)
             end = used + improve_conflicts
             while lo_b < best_cost and used < end:
                 mid = (lo_b + best_cost - 1) // 2
