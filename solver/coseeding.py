@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from .grid import DIR_VECTORS, FACE6, ROT_DIR, ROTATIONS, ahead
+from .grid import DIR_VECTORS, FACE6, ROT_DIR, ROTATIONS, ahead, boundary
 from .metrics import principal_axes
 from .state import Transform
 
@@ -426,14 +426,15 @@ def region_seeds(R: tuple, tab: ColumnTables, S0: np.ndarray, cap: int, count: i
     component of `common_regions`, its boundary voxel of R0 with the highest
     S(v) (eq. 3, hard voxels first); the `count` components with the highest
     such S(v) are returned, each with its component as the region that
-    co-expansion keeps to (so the piece deletes nothing noticeable). The alignments are e.g. the largest overlaps
-    found by FFT (`gridops.candidate_transforms`).
+    co-expansion keeps to (so the piece deletes nothing noticeable). The
+    alignments are e.g. the largest overlaps found by FFT
+    (`gridops.candidate_transforms`).
 
     The paper pairs seed voxels first and takes T from the pair, which late
     in the construction misses most such regions: on a sofa-chair state with
     6 pieces left, 741 of 5760 (T, d) have a component of >= 0.6 M voxels."""
     R0 = R[0]
-    bnd = R0 & ~ndimage.binary_erosion(R0, FACE6)
+    bnd = boundary(R0)
     opts = []
     for ti, d0, comp in common_regions(R, tab, cap, transforms):
         edge = comp & bnd

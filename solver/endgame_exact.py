@@ -392,7 +392,7 @@ def finish(state: State, k: int, lo: int, hi: int, notice, budget: int, max_conf
                 s.conf_budget(chunk)
                 res = s.solve_limited(assumptions=bound(limit))
                 calls += 1
-                used = _conflicts(s, calls)
+                used = _conflicts(s, calls, chunk)
                 if res is not None:
                     return res, (np.array(s.get_model()[: f.top], dtype=np.int64) if res else None)
                 if used - start >= cap:

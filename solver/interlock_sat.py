@@ -466,11 +466,11 @@ def check_labels(lab: np.ndarray, dirs: list[int], m: int, model: str) -> str:
     return ""
 
 
-def _conflicts(s, calls: int) -> int:
+def _conflicts(s, calls: int, chunk: int = CHUNK_CONFLICTS) -> int:
     try:
         return int(s.accum_stats().get("conflicts", 0))
     except NotImplementedError:   # solvers without statistics: an upper bound
-        return calls * CHUNK_CONFLICTS
+        return calls * chunk
 
 
 def solve(occ: np.ndarray, m: int, lo: int, hi: int, model: str = "generalized", seed: int = 0,

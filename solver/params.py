@@ -24,7 +24,7 @@ class Params:
     region_seeds: int = 0          # >0: when too few paired seeds give valid pieces, up to this many seeds in common regions
     region_per_rotation: int = 4   # ... over the best translations per rotation (FFT overlap)
     room_weight: float = 0.0       # >0: F -= this x the share of alignments with room for a piece (coseeding.room_share)
-    region_batch: int = 0          # ... after this many batches of paired seeds (0: after all of them)
+    region_batch: int = 0          # region seeds after this many batches of paired seeds (0: after all of them)
     pairs_per_seed: int = 0        # 0: as the paper (no limit); >0: at most this many pairs per seed voxel
     omega: float = 0.5             # omega of E(u1, u2)
     early_abort: float = 0.0       # drop pieces below early_abort x size_min x M after co-expanding
