@@ -115,8 +115,12 @@ tree was exhausted in 17-22 s before), bowl-bottle 10 -> 15, duck-teapot 15 -> 1
 do not stop the drift. Tried without a valid puzzle (docs/solver.md,
 all selectable): seeding on the skins first, backjumping, restarts, deletion budgets up to 13x the paper's, pieces at the
 full fair share, bounding the volume left, ranking children by the room they leave, unequal volumes with a
-free interior to delete, 600 s instead of 60 (same depths: depth-first search stays below the same dead
-nodes); each moves the deepest piece by about one. What would close it: a construction step that keeps the
+free interior to delete, 4x and 10x the paper's weight on F3, letting co-expansion cut R apart, 600 s
+instead of 60; each moves the deepest piece by about one. Longer runs (seed 0): sofa-chair 7200 s reaches 13
+of 15 (13 at 573 s, 12502 nodes), torus-cube 2400 s without the exact end game 12 of 13 (at 31 s, 7109 nodes):
+depth-first search stays below the same dead nodes. With 20 or 24 pieces instead of the paper's 16 and 14,
+the tree still stops 3-6 pieces before the end, where the exact end game refutes the states mostly on
+generalized interlocking of the last pieces with the placed ones. What would close it: a construction step that keeps the
 two remainders alike, e.g. choosing a window of the next pieces together, which the exact formula cannot
 yet do at these sizes (6 pieces left: no answer in 300000 conflicts, 127 s). Small pairs (tests/test_design.py,
 examples/) design in seconds."""
