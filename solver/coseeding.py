@@ -239,6 +239,12 @@ def column_deletion(tab: ColumnTables, T: Transform, d0: int, pts: np.ndarray) -
             + gather(tab.tail[1][d1], q + L * DIR_VECTORS[d1], 0.0))
 
 
+def deletes_nothing(tab: ColumnTables, T: Transform, d0: int, pts: np.ndarray) -> np.ndarray:
+    """Mask of the points whose columns (`column_deletion`) delete nothing
+    noticeable: the room rule shared by `free_region` and `common_regions`."""
+    return column_deletion(tab, T, d0, pts) <= 1e-9
+
+
 def free_region(R: tuple, tab: ColumnTables, T: Transform, d0: int, seed: np.ndarray, radius: int,
                 cap: int, O: tuple | None = None) -> tuple[int, float]:
     """Room to grow: the face-connected region around `seed` that a piece with
@@ -254,7 +260,7 @@ def free_region(R: tuple, tab: ColumnTables, T: Transform, d0: int, seed: np.nda
     pts = pts[gather(R1, T.fwd(pts), False)]
     if len(pts) == 0:
         return 0, 0.0
-    ok = pts[column_deletion(tab, T, d0, pts) <= 1e-9]
+    ok = pts[deletes_nothing(tab, T, d0, pts)]
     lo = seed - radius
     grid = np.zeros((2 * radius + 1,) * 3, bool)
     grid[tuple((ok - lo).T)] = True
@@ -404,7 +410,7 @@ def common_regions(R: tuple, tab: ColumnTables, cap: int, transforms: list[Trans
             continue
         found = False
         for d0 in range(6):
-            ok = pts[column_deletion(tab, T, d0, pts) <= 1e-9]
+            ok = pts[deletes_nothing(tab, T, d0, pts)]
             if len(ok) < cap:
                 continue
             grid = np.zeros(R0.shape, bool)

@@ -194,9 +194,13 @@ def rank(child: State, build: Build, inp: Inputs, O: tuple, params: Params, alig
     if params.room_weight > 0 and inp.m - child.n >= 2:
         # our extension: prefer pieces that leave room for further pieces in
         # both remaining volumes (coseeding.room_share)
-        cap = int(np.ceil(params.size_min * inp.M))
-        F -= params.room_weight * room_share(R, inp.notice, cap, params.region_per_rotation)
+        F -= params.room_weight * room_share(R, inp.notice, min_piece(inp, params), params.region_per_rotation)
     return F
+
+
+def min_piece(inp: Inputs, params: Params) -> int:
+    """The smallest valid piece, in voxels: ceil(0.6 M) (section 5.4)."""
+    return int(np.ceil(params.size_min * inp.M))
 
 
 def ramp(state: State, inp: Inputs, params: Params) -> float:
@@ -280,7 +284,7 @@ def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, 
             return
         with _Timer(stats, "coseeding"):
             # room for a whole piece, since co-expansion stays inside the region
-            room = int(np.ceil(params.size_min * inp.M))
+            room = min_piece(inp, params)
             Ts = candidate_transforms(R[0], R[1], room, params.region_per_rotation, 24 * params.region_per_rotation)
             tabs = tables if tables is not None else column_tables(R, inp.notice)
             rs = region_seeds(R, tabs, S[0], room, params.region_seeds, Ts)
@@ -596,7 +600,7 @@ def exact_end(child: State, inp: Inputs, params: Params, stats: Stats, deadline:
     stats.exact_end_attempts += 1
     t = time.perf_counter()
     try:
-        r = finish(child, k, int(np.ceil(params.size_min * inp.M)), int(params.size_max * inp.M), inp.notice,
+        r = finish(child, k, min_piece(inp, params), int(params.size_max * inp.M), inp.notice,
                    int(params.exact_end_notice * inp.M * 4), params.exact_end_conflicts,
                    params.exact_end_improve, deadline, params.exact_end_transforms, params.exact_hold)
     except EndTimeLimit:

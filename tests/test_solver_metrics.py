@@ -103,7 +103,7 @@ def test_column_cost_by_hand():
 
 def test_region_seeds_find_the_common_block_and_respect_deletions():
     """An L-shaped volume and the same volume turned 90 degrees about z: the
-    alignment that maps one onto the other leaves a common region of all 12
+    alignment that maps one onto the other leaves a common region of all 10
     voxels, so its seeds map into R1 and take nothing noticeable."""
     from solver.coseeding import column_deletion, column_tables, region_seeds
     from solver.gridops import candidate_transforms
