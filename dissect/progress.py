@@ -62,3 +62,53 @@ def warn(message: str) -> None:
     """One-line warning on stderr (always shown: warnings are not progress)."""
     sys.stderr.write(f"dissect: warning: {' '.join(str(message).split())}\n")
     sys.stderr.flush()
+
+
+class MultiProgress:
+    """One line per worker (a seed of a portfolio, a job of a batch) on stderr.
+
+    On a terminal the block of lines is redrawn in place; elsewhere every
+    line is printed again at most every few seconds (and when a line's
+    state changes to a final one). `set(key, text)` replaces a line."""
+
+    def __init__(self, label: str, keys, quiet: bool = False, stream=None, min_interval: float = 0.2):
+        self.label = label
+        self.keys = list(keys)
+        self.lines = {k: "waiting" for k in self.keys}
+        self.quiet = quiet
+        self.stream = stream or sys.stderr
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.min_interval = min_interval if self.tty else 5.0
+        self.start = time.monotonic()
+        self._last = 0.0
+        self._drawn = 0
+
+    def set(self, key, text: str, force: bool = False) -> None:
+        if self.lines.get(key) == text:
+            return
+        self.lines[key] = text
+        if force and not self.tty and not self.quiet:
+            self.stream.write(f"{self.label} {key}: {text}\n")
+            self.stream.flush()
+            return
+        self.draw()
+
+    def draw(self, force: bool = False) -> None:
+        if self.quiet:
+            return
+        now = time.monotonic()
+        if not force and now - self._last < self.min_interval:
+            return
+        self._last = now
+        rows = [f"{self.label} {k}: {self.lines[k]}" for k in self.keys]
+        if self.tty:
+            up = f"\x1b[{self._drawn}F" if self._drawn else ""
+            self.stream.write(up + "".join("\x1b[2K" + r + "\n" for r in rows))
+            self._drawn = len(rows)
+        else:
+            self.stream.write("".join(r + "\n" for r in rows))
+        self.stream.flush()
+
+    def close(self) -> None:
+        if not self.quiet and self.tty:
+            self.draw(force=True)

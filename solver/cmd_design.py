@@ -25,7 +25,35 @@ def add_solver_options(p, pieces_required=True):
     p.add_argument("--model", choices=("formal", "exact"), default=None,
                    help="stabilization model: the paper's formal model, or the exact minimal fix "
                         "(default: see docs/solver.md)")
+    add_portfolio_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def jobs_arg(text: str) -> int:
+    """--jobs N or auto (0: one per usable core, or per CPU of the cluster)."""
+    import argparse
+    if text == "auto":
+        return 0
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: a number of jobs or auto") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text}: at least 1 (or auto)")
+    return n
+
+
+def add_portfolio_options(p):
+    p.add_argument("--jobs", "-j", type=jobs_arg, default=1, metavar="N",
+                   help="seeds run in parallel: --seed S .. S+N-1 (auto: one per usable core, "
+                        "or per CPU of the --cluster)")
+    p.add_argument("--portfolio", choices=("first", "best"), default="first",
+                   help="with --jobs: keep the puzzle found in the fewest search steps (first: stops the "
+                        "other seeds), or run every seed to its end and keep the one that deletes the "
+                        "fewest boundary voxels (best)")
+    p.add_argument("--cluster", metavar="ADDRESS", default=None,
+                   help="run the seeds as Ray tasks on the Ray cluster at ADDRESS (HOST:PORT of "
+                        "`ray start --head`, or auto); needs pip install 'dissect[cluster]'")
 
 
 def configure(p):
@@ -55,7 +83,8 @@ def run(args) -> int:
         raise InputError(f"--voxel-size {args.voxel_size}: must be positive")
     out = check_output_dir(args.output)
     res = run_design(args.mesh_a, args.mesh_b, params_from_args(args), args.resolution, args.up_a,
-                     args.up_b, args.voxel_size, out, quiet=args.quiet)
+                     args.up_b, args.voxel_size, out, quiet=args.quiet, jobs=args.jobs,
+                     rule=args.portfolio, cluster=args.cluster)
     if res.puzzle is None:
         raise RunFailure(f"no puzzle: {res.failure}; the deepest partial result is in {out}/partial/ "
                          "(try another --seed, more --pieces, a higher --resolution or a longer --time-limit)")
@@ -67,5 +96,9 @@ def run(args) -> int:
             a, b = f["before_postprocess"], f["after_postprocess"]
             print(f"  {f['form']}: deleted boundary voxels {a['deleted_boundary']} -> {b['deleted_boundary']} "
                   f"of {b['boundary_voxels']} ({100 * b['deleted_boundary'] / max(1, b['boundary_voxels']):.1f} %)")
+        pf = s.get("portfolio")
+        if pf:
+            print(f"  seed {pf['winner']} made it ({pf['rule']} of seeds {pf['seeds'][0]}..{pf['seeds'][-1]}, "
+                  f"{pf['seconds']:.1f} s wall)")
         print(f"wrote {out}/puzzle.json")
     return 0

@@ -15,14 +15,28 @@ from .voxelize import form_names, voxelize_pair
 
 
 def run_design(mesh_a, mesh_b, params: Params, resolution: int, up_a: str, up_b: str,
-               voxel_size_mm: float, out_dir, quiet: bool = False, progress=None) -> DesignResult:
+               voxel_size_mm: float, out_dir, quiet: bool = False, progress=None,
+               jobs: int = 1, rule: str = "first", cluster: str | None = None,
+               voxelized=None) -> DesignResult:
     """Voxelize, design and write DIR/puzzle.json, report.json and previews
-    (or DIR/partial/ on failure). Raises InputError for bad input."""
-    a, b, vparams = voxelize_pair(mesh_a, mesh_b, resolution, up_a, up_b, tuple(form_names(mesh_a, mesh_b)))
+    (or DIR/partial/ on failure). Raises InputError for bad input.
+
+    jobs != 1 or a Ray `cluster` address: a portfolio of seeds params.seed ..
+    params.seed + jobs - 1 with `rule` "first" or "best" (solver.portfolio;
+    jobs 0: one per core). `voxelized`: the (a, b, vparams) of
+    voxelize_pair when the caller has them (the meshes are then not read)."""
+    a, b, vparams = voxelized or voxelize_pair(mesh_a, mesh_b, resolution, up_a, up_b,
+                                               tuple(form_names(mesh_a, mesh_b)))
     for m in (a, b):
         for w in m.mesh.warnings:
             warn(w)
     check_request(min(a.voxels, b.voxels), params.pieces)
+    meta = {"voxelization": {k: v for k, v in vparams.items() if k != "count_search"},
+            "meshes": [str(mesh_a), str(mesh_b)], "resolution": resolution, "up": [up_a, up_b]}
+    if jobs != 1 or cluster:
+        from .portfolio import design_portfolio
+        res = design_portfolio(a, b, params, jobs, rule, voxel_size_mm, meta, cluster, quiet, progress)
+        return _finish(res, (a, b), vparams, params, out_dir)
     bar = Progress("design", total=params.pieces, quiet=quiet)
 
     def on_progress(depth, stats):
@@ -30,14 +44,15 @@ def run_design(mesh_a, mesh_b, params: Params, resolution: int, up_a: str, up_b:
         if progress:
             progress(depth, params.pieces, f"{depth} of {params.pieces} pieces")
 
-    res = design_models(a, b, params, voxel_size_mm, on_progress,
-                        {"voxelization": {k: v for k, v in vparams.items() if k != "count_search"},
-                         "meshes": [str(mesh_a), str(mesh_b)], "resolution": resolution,
-                         "up": [up_a, up_b]})
+    res = design_models(a, b, params, voxel_size_mm, on_progress, meta)
     bar.close("done" if res.puzzle is not None else "failed")
+    return _finish(res, (a, b), vparams, params, out_dir)
+
+
+def _finish(res: DesignResult, models, vparams: dict, params: Params, out_dir) -> DesignResult:
     res.report["voxelization"] = vparams
     write_run(out_dir, res.puzzle, res.report,
-              None if res.partial is None else lambda part: _write_partial(res.partial, (a, b), part, params.pieces))
+              None if res.partial is None else lambda part: _write_partial(res.partial, models, part, params.pieces))
     return res
 
 
