@@ -23,10 +23,11 @@ STAGES = ("design", "verify", "fab", "sim", "manual")
 class StageFailure(DissectError):
     """A stage failed; exit_code is the stage's (2 bad input, 1 failure)."""
 
-    def __init__(self, stage: str, message: str, exit_code: int):
+    def __init__(self, stage: str, message: str, exit_code: int, result=None):
         super().__init__(f"{stage}: {message}")
         self.exit_code = exit_code
         self.stage = stage
+        self.result = result      # the BuildResult so far (what the earlier stages gave)
 
 
 @dataclass
@@ -39,13 +40,17 @@ class BuildResult:
     manual: dict | None = None
 
 
-def _bar(stage: str, quiet: bool) -> tuple[Progress, callable]:
+def _bar(stage: str, quiet: bool, watch=None) -> tuple[Progress, callable]:
     n = STAGES.index(stage) + 1
     bar = Progress(f"[{n}/{len(STAGES)} {stage}]", quiet=quiet)
+    if watch:
+        watch(stage, 0, 0, "")
 
     def cb(done, total, note=""):
         bar.total = total
         bar.update(done, note=note)
+        if watch:
+            watch(stage, done, total, note)
     return bar, cb
 
 
@@ -63,7 +68,12 @@ def _drop_downstream(out: Path) -> None:
 
 def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer: str,
           out_dir, voxel_size_mm: float = 8.0, clearance_mm: float | None = None,
-          quiet: bool = False, gif: bool = False) -> BuildResult:
+          quiet: bool = False, gif: bool = False, jobs: int = 1, rule: str = "first",
+          cluster: str | None = None, voxelized=None, watch=None, drops: int = 8) -> BuildResult:
+    """The whole pipeline into out_dir. jobs, rule, cluster: the design's seed
+    portfolio (solver.portfolio); voxelized: the meshes' voxel models when
+    the caller has them (dissect.batch on a cluster); watch(stage, done,
+    total, note): the progress of each stage (dissect.batch)."""
     from fab.pipeline import run_fab
     from fab.profiles import load as load_printer
     from fab.manual import write_manual
@@ -83,38 +93,42 @@ def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer
         except DissectError as exc:
             res.seconds[stage] = time.perf_counter() - t
             msg = str(exc)
-            raise StageFailure(stage, msg, exc.exit_code) from None
+            raise StageFailure(stage, msg, exc.exit_code, res) from None
         res.seconds[stage] = time.perf_counter() - t
         return value
 
     before = (out / "puzzle.json").read_bytes() if (out / "puzzle.json").is_file() else None
-    bar, cb = _bar("design", quiet)
+    bar, cb = _bar("design", quiet, watch)
+    many = jobs != 1 or bool(cluster)      # a portfolio shows one line per seed
     d = timed("design", lambda: run_design(mesh_a, mesh_b, params, resolution, up_a, up_b,
-                                           voxel_size_mm, out, quiet=True, progress=cb))
+                                           voxel_size_mm, out, quiet=quiet or not many, progress=cb,
+                                           jobs=jobs, rule=rule, cluster=cluster, voxelized=voxelized))
     bar.close()
     res.report = d.report
     if d.puzzle is None:
         raise StageFailure("design", f"no puzzle ({d.failure}); try more --pieces, a higher "
                            "--resolution, another --seed or a longer --time-limit "
-                           f"(partial result in {out}/partial/)", 1)
+                           f"(partial result in {out}/partial/)", 1, res)
     res.puzzle = d.puzzle
     if before is not None and (out / "puzzle.json").read_bytes() != before:
         _drop_downstream(out)
 
     rep = timed("verify", lambda: verify(d.puzzle))
     if not rep["valid"]:
-        raise StageFailure("verify", "the designed puzzle is invalid: " + rep["reasons"][0], 1)
+        raise StageFailure("verify", "the designed puzzle is invalid: " + rep["reasons"][0], 1, res)
 
-    bar, cb = _bar("fab", quiet)
+    bar, cb = _bar("fab", quiet, watch)
     res.manifest = timed("fab", lambda: run_fab(d.puzzle, printer, out / "fab", voxel_size_mm=voxel_size_mm,
                                                 clearance_mm=clearance_mm, progress=cb))
     bar.close()
 
-    bar, cb = _bar("sim", quiet)
+    bar, cb = _bar("sim", quiet, watch)
 
     def run_sim():
         with staged_output(out / "sim") as tmp:
-            report = simulate(d.puzzle, seed=params.seed, progress=cb, out_dir=tmp)
+            # the seed that made the puzzle (the winner of a portfolio)
+            report = simulate(d.puzzle, seed=d.puzzle.meta.get("seed", params.seed), drops=drops,
+                              progress=cb, out_dir=tmp)
         write_json_atomic(out / "sim.json", report)
         return report
     res.sim = timed("sim", run_sim)
@@ -123,9 +137,9 @@ def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer
         bad = [f for f in res.sim["forms"] if not f["steady"]]
         what = "; ".join(f"{f['name']}: {(f.get('failures') or ['not steady'])[0]}" for f in bad)
         raise StageFailure("sim", f"not steady ({what}); the puzzle is generalized interlocking but the "
-                           "fit may be too loose: see docs/sim.md, or design again with another --seed", 1)
+                           "fit may be too loose: see docs/sim.md, or design again with another --seed", 1, res)
 
-    bar, cb = _bar("manual", quiet)
+    bar, cb = _bar("manual", quiet, watch)
     res.manual = timed("manual", lambda: write_manual(d.puzzle, out / "manual", fab_dir=out / "fab",
                                                       sim_report=res.sim, gif=gif, progress=cb))
     bar.close()

@@ -27,6 +27,7 @@ COMMANDS = [
     "sim.cmd_sim",
     "fab.manual.cmd_manual",
     "dissect.cmd_build",
+    "dissect.cmd_batch",
 ]
 
 

@@ -34,7 +34,8 @@ def run(args) -> int:
     out = check_output_dir(args.output)
     try:
         res = build(args.mesh_a, args.mesh_b, params_from_args(args), args.resolution, args.up_a,
-                    args.up_b, args.printer, out, args.voxel_size, args.clearance, args.quiet, args.gif)
+                    args.up_b, args.printer, out, args.voxel_size, args.clearance, args.quiet, args.gif,
+                    jobs=args.jobs, rule=args.portfolio, cluster=args.cluster)
     except StageFailure as exc:
         sys.stderr.write(f"dissect build: error: {exc}\n")
         return exc.exit_code

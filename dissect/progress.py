@@ -87,11 +87,7 @@ class MultiProgress:
         if self.lines.get(key) == text:
             return
         self.lines[key] = text
-        if force and not self.tty and not self.quiet:
-            self.stream.write(f"{self.label} {key}: {text}\n")
-            self.stream.flush()
-            return
-        self.draw()
+        self.draw(force=force)
 
     def draw(self, force: bool = False) -> None:
         if self.quiet:
@@ -105,8 +101,10 @@ class MultiProgress:
             up = f"\x1b[{self._drawn}F" if self._drawn else ""
             self.stream.write(up + "".join("\x1b[2K" + r + "\n" for r in rows))
             self._drawn = len(rows)
-        else:
-            self.stream.write("".join(r + "\n" for r in rows))
+        else:   # a log: only the lines that changed since they were last printed
+            shown = getattr(self, "_shown", {})
+            self.stream.write("".join(r + "\n" for k, r in zip(self.keys, rows) if shown.get(k) != r))
+            self._shown = dict(zip(self.keys, rows))
         self.stream.flush()
 
     def close(self) -> None:

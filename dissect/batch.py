@@ -1,0 +1,326 @@
+"""Batch builds: many `dissect build` runs from one JOBS.toml, in parallel
+processes or as Ray tasks, resumable, with a results table.
+
+JOBS.toml holds an optional `[defaults]` table and one `[[job]]` table per
+build, with the options of `dissect build` under their long names
+(`mesh_a`, `mesh_b`, `pieces`, `printer`, `resolution`, `up_a`, `up_b`,
+`seed`, `time_limit`, `voxel_size`, `model`, `clearance`, `gif`), `drops`
+(the simulator's drops per floor, 8) and an optional `name` (the job's
+folder). A list as the value of `pieces`, `seed` or `resolution` runs every
+value (a job per combination). Mesh paths are
+relative to the TOML file.
+
+Each job builds into DIR/<name>/ and ends with DIR/<name>/job.json (its
+options and outcome, written last): a job whose job.json exists with the
+same options is not redone, so an interrupted batch resumes where it
+stopped. DIR/summary.csv and the printed table list every job: valid (a
+verified puzzle), the deleted boundary voxels per form, steady (sim),
+seconds, and where it stopped.
+
+On a cluster the driver voxelizes the meshes and the voxel models travel to
+the workers (the mesh files need not be on them); a worker builds into a
+temporary folder and sends it back packed, and the driver unpacks it into
+DIR/<name>/.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import json
+import re
+import shutil
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+
+from .errors import InputError
+
+OPTIONS = {   # option: (type, default); None as default: required (or the build's default)
+    "name": (str, None), "mesh_a": (str, None), "mesh_b": (str, None), "pieces": (int, None),
+    "printer": (str, None), "resolution": (int, 16), "up_a": (str, "z"), "up_b": (str, "z"),
+    "seed": (int, 0), "time_limit": (float, 600.0), "voxel_size": (float, 8.0), "model": (str, None),
+    "clearance": (float, None), "gif": (bool, False), "drops": (int, 8),
+}
+REQUIRED = ("mesh_a", "mesh_b", "pieces", "printer")
+EXPAND = ("pieces", "seed", "resolution")
+RECORD = "job.json"
+
+
+def _typed(key, value, where):
+    kind = OPTIONS[key][0]
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+        raise InputError(f"{where}: {key} = {value!r} should be a {kind.__name__}")
+    return value
+
+
+def load_jobs(path) -> list[dict]:
+    """The jobs of JOBS.toml, each a dict of every option (expanded lists,
+    absolute mesh paths, a unique name). Raises InputError."""
+    import tomllib
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not TOML ({exc})") from None
+    unknown = set(data) - {"defaults", "job"}
+    if unknown:
+        raise InputError(f"{path}: unknown table {sorted(unknown)[0]!r} (expected [defaults] and [[job]])")
+    defaults = data.get("defaults", {})
+    tables = data.get("job", [])
+    if not isinstance(tables, list) or not tables:
+        raise InputError(f"{path}: no [[job]] tables")
+    jobs, names = [], set()
+    for i, table in enumerate(tables, 1):
+        where = f"{path} job {i}"
+        merged = dict(defaults, **table)
+        for key in merged:
+            if key not in OPTIONS:
+                hint = (" (a batch runs its jobs in parallel: give --jobs to dissect batch)"
+                        if key in ("jobs", "portfolio", "cluster") else "")
+                raise InputError(f"{where}: unknown option {key!r}{hint}")
+        for key in REQUIRED:
+            if key not in merged:
+                raise InputError(f"{where}: {key} is missing")
+        lists = {k: v if isinstance(v, list) else [v] for k, v in merged.items() if k in EXPAND}
+        combos = list(itertools.product(*lists.values()))
+        for combo in combos:
+            job = {k: default for k, (_, default) in OPTIONS.items()}
+            job.update(merged)
+            job.update(zip(lists, combo))
+            for key, value in list(job.items()):
+                if value is not None:
+                    job[key] = _typed(key, value, where)
+            for key in ("mesh_a", "mesh_b"):
+                p = Path(job[key]).expanduser()
+                job[key] = str(p if p.is_absolute() else (path.parent / p).resolve())
+            varied = [k for k in EXPAND if len(lists.get(k, [])) > 1]
+            if job["name"] is None:
+                job["name"] = (f"{Path(job['mesh_a']).stem}-{Path(job['mesh_b']).stem}-m{job['pieces']}"
+                               f"-r{job['resolution']}-s{job['seed']}")
+            elif varied:
+                job["name"] += "".join(f"-{k[0] if k != 'resolution' else 'r'}{job[k]}" for k in varied)
+            if not re.fullmatch(r"[A-Za-z0-9._-]+", job["name"]):
+                raise InputError(f"{where}: name {job['name']!r}: use letters, digits, '.', '_' and '-'")
+            if job["name"] in names:
+                raise InputError(f"{where}: a second job named {job['name']!r} (give each a name)")
+            names.add(job["name"])
+            jobs.append(job)
+    return jobs
+
+
+def _params(job):
+    from solver.params import Params
+    kw = dict(pieces=job["pieces"], seed=job["seed"], time_limit=job["time_limit"])
+    if job["model"]:
+        kw["model"] = job["model"]
+    return Params.default(**kw)
+
+
+def _record(job: dict, res, failure) -> dict:
+    """What job.json and the summary say about one finished build."""
+    from .build import STAGES
+    rec = {"job": job["name"], "options": job,
+           "valid": failure is None or failure.stage not in ("input", "design", "verify"),
+           "stopped": failure.stage if failure is not None else "done",
+           "error": str(failure) if failure is not None else None, "holes": {}, "steady": None,
+           "seed": None, "seconds": round(sum(res.seconds.values()), 3),
+           "seconds_by_stage": {k: round(v, 3) for k, v in res.seconds.items() if k in STAGES}}
+    if res.report and "appearance" in res.report:
+        for a in res.report["appearance"]:
+            af = a["after_postprocess"]
+            rec["holes"][a["form"]] = {"deleted_boundary": af["deleted_boundary"],
+                                       "boundary_voxels": af["boundary_voxels"],
+                                       "percent": round(100 * af["deleted_boundary"] / max(1, af["boundary_voxels"]), 1)}
+    if res.puzzle is not None:
+        rec["seed"] = res.puzzle.meta.get("seed")
+    if res.sim:
+        rec["steady"] = bool(res.sim["steady"])
+    return rec
+
+
+def run_job(report, job: dict, out_dir: str, voxelized=None, pack: bool = False) -> dict:
+    """One build (runs in a worker). With pack, the build goes to a temporary
+    folder returned as tar bytes under "pack" (a worker on another machine)."""
+    from .build import BuildResult, StageFailure, build
+
+    def watch(stage, done, total, note):
+        report({"stage": stage, "done": done, "total": total, "note": note})
+
+    def go(out):
+        res = BuildResult()
+        failure = None
+        t = time.perf_counter()
+        try:
+            res = build(job["mesh_a"], job["mesh_b"], _params(job), job["resolution"], job["up_a"], job["up_b"],
+                        job["printer"], out, job["voxel_size"], job["clearance"], quiet=True, gif=job["gif"],
+                        voxelized=voxelized, watch=watch, drops=job["drops"])
+        except StageFailure as exc:
+            failure = exc
+            res = exc.result or res
+        except InputError as exc:
+            failure = StageFailure("input", str(exc), 2)
+        rec = _record(job, res, failure)
+        if not rec["seconds"]:
+            rec["seconds"] = round(time.perf_counter() - t, 3)
+        return rec
+
+    if not pack:
+        return go(Path(out_dir))
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "job"
+        out.mkdir()
+        rec = go(out)
+        buf = io.BytesIO()
+        with tarfile.open(fileobj=buf, mode="w:gz") as tar:
+            tar.add(out, arcname=".")
+        rec["pack"] = buf.getvalue()
+    return rec
+
+
+def _unpack(data: bytes, dest: Path) -> None:
+    tmp = dest.with_name(f".{dest.name}.unpack")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    with tarfile.open(fileobj=io.BytesIO(data), mode="r:gz") as tar:
+        tar.extractall(tmp, filter="data")
+    shutil.rmtree(dest, ignore_errors=True)
+    tmp.rename(dest)
+
+
+def finished(out: Path, job: dict) -> dict | None:
+    """The record of a finished job with the same options, or None."""
+    f = out / job["name"] / RECORD
+    try:
+        rec = json.loads(f.read_text())
+    except (OSError, ValueError):
+        return None
+    return rec if rec.get("options") == job else None
+
+
+COLUMNS = ["job", "valid", "form_a", "holes_a_percent", "form_b", "holes_b_percent", "steady", "seconds",
+           "stopped", "seed"]
+
+
+def _row(rec: dict) -> dict:
+    forms = list(rec.get("holes", {}).items()) + [(None, None)] * 2
+    return {"job": rec["job"], "valid": rec["valid"], "form_a": forms[0][0],
+            "holes_a_percent": forms[0][1] and forms[0][1]["percent"], "form_b": forms[1][0],
+            "holes_b_percent": forms[1][1] and forms[1][1]["percent"],
+            "steady": rec.get("steady"), "seconds": rec.get("seconds"), "stopped": rec.get("stopped"),
+            "seed": rec.get("seed")}
+
+
+def summary_csv(records: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for rec in records:
+        row = _row(rec)
+        w.writerow({k: "" if v is None else ("yes" if v is True else "no" if v is False else v)
+                    for k, v in row.items()})
+    return buf.getvalue()
+
+
+def summary_table(records: list[dict]) -> str:
+    """The table `dissect batch` prints: job, valid, holes per form, steady, seconds."""
+    def yn(v):
+        return "-" if v is None else ("yes" if v else "no")
+    rows = [("job", "valid", "holes per form (deleted boundary voxels)", "steady", "seconds", "stopped")]
+    for rec in records:
+        holes = ", ".join(f"{f} {h['percent']:.1f} %" for f, h in rec.get("holes", {}).items()) or "-"
+        rows.append((rec["job"], yn(rec["valid"]), holes, yn(rec.get("steady")),
+                     f"{rec['seconds']:.1f}" if rec.get("seconds") is not None else "-", rec.get("stopped") or "-"))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows)
+
+
+def run_batch(jobs: list[dict], out_dir, workers: int = 1, cluster: str | None = None,
+              quiet: bool = False, on_event=None) -> tuple[list[dict], dict]:
+    """Every job not finished yet, `workers` at a time in local processes (0:
+    one per usable core) or as Ray tasks on `cluster`. Returns the records in
+    job order (a lost job: {"job", "stopped": "lost", ...}) and counts
+    {"ran", "reused", "lost"}; writes DIR/summary.csv."""
+    from .io import write_json_atomic, write_text_atomic
+    from .progress import MultiProgress
+    from .workers import open_pool, usable_cores
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    records = {}
+    todo = []
+    for job in jobs:
+        rec = finished(out, job)
+        if rec is not None:
+            records[job["name"]] = rec
+        else:
+            todo.append(job)
+    counts = {"ran": 0, "reused": len(records), "lost": 0}
+    board = MultiProgress("  job", [j["name"] for j in jobs], quiet=quiet)
+    for name, rec in records.items():
+        board.lines[name] = "done before (not redone)"
+    if todo:
+        by_name = {j["name"]: j for j in todo}
+        longest = max(j["time_limit"] for j in todo)
+        timeout = longest * 1.5 + 1800      # design + fab + sim + manual
+        with open_pool(workers or usable_cores(), cluster, task_timeout=timeout) as pool:
+            for job in todo:
+                if cluster:
+                    from solver.voxelize import form_names, voxelize_pair
+                    try:
+                        vox = voxelize_pair(job["mesh_a"], job["mesh_b"], job["resolution"], job["up_a"],
+                                            job["up_b"], tuple(form_names(job["mesh_a"], job["mesh_b"])))
+                    except InputError as exc:   # the job fails as `build` would, on the driver
+                        from .build import BuildResult, StageFailure
+                        rec = _record(job, BuildResult(), StageFailure("input", str(exc), 2))
+                        records[job["name"]] = _save(out, rec, write_json_atomic)
+                        counts["ran"] += 1
+                        continue
+                    pool.submit(job["name"], run_job, job, "", pool.put(vox), True)
+                else:
+                    (out / job["name"]).mkdir(exist_ok=True)
+                    pool.submit(job["name"], run_job, job, str(out / job["name"]))
+            while pool.pending():
+                for kind, name, value in pool.events(0.25):
+                    if on_event:
+                        on_event(kind, name, value)
+                    if kind == "progress":
+                        tot = f" {value['done']}/{value['total']}" if value["total"] else ""
+                        board.set(name, f"{value['stage']}{tot} {value['note']}".rstrip())
+                    elif kind == "done":
+                        if "pack" in value:
+                            _unpack(value.pop("pack"), out / name)
+                        records[name] = _save(out, value, write_json_atomic)
+                        counts["ran"] += 1
+                        board.set(name, _line(value), force=True)
+                    elif kind in ("lost", "error"):
+                        job = by_name[name]
+                        records[name] = {"job": name, "options": job, "valid": False, "stopped": kind,
+                                         "error": value, "holes": {}, "steady": None, "seconds": None}
+                        counts["lost"] += 1
+                        board.set(name, f"{kind}: {value} (run the batch again to redo it)", force=True)
+                    elif kind == "retry":
+                        board.set(name, f"worker lost ({value}); retrying", force=True)
+                board.draw()
+    board.close()
+    ordered = [records[j["name"]] for j in jobs if j["name"] in records]
+    write_text_atomic(out / "summary.csv", summary_csv(ordered))
+    return ordered, counts
+
+
+def _save(out: Path, rec: dict, write_json_atomic) -> dict:
+    d = out / rec["job"]
+    d.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(d / RECORD, rec)
+    return rec
+
+
+def _line(rec: dict) -> str:
+    holes = ", ".join(f"{f} {h['percent']:.1f} %" for f, h in rec.get("holes", {}).items())
+    what = "built" if rec["stopped"] == "done" else f"stopped at {rec['stopped']}"
+    return f"{what}{', ' + holes if holes else ''}, {rec['seconds']:.1f} s"

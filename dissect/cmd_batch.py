@@ -1,0 +1,37 @@
+"""`dissect batch JOBS.toml -o DIR [--jobs N | --cluster ADDRESS]`: many builds, resumable."""
+NAME = "batch"
+HELP = "run many builds from a JOBS.toml (in parallel or on a Ray cluster), resumable"
+DESCRIPTION = (
+    "Run every [[job]] of JOBS.toml (the options of `dissect build` under their long names, e.g. "
+    "mesh_a, mesh_b, pieces, printer, resolution, up_a, seed, time_limit; a [defaults] table for all; "
+    "a list of pieces, seeds or resolutions runs each) into DIR/<job>/, --jobs at a time or as Ray "
+    "tasks on --cluster. A job whose DIR/<job>/job.json exists with the same options is not redone. "
+    "Writes DIR/summary.csv and prints the table (job, valid, holes per form, steady, seconds). "
+    "Exit 0 when every job ran to its end (whatever its outcome), 1 when a worker was lost, 2 on bad "
+    "input. See docs/cluster.md.")
+
+
+def configure(p):
+    from solver.cmd_design import jobs_arg
+    p.add_argument("jobs_file", metavar="JOBS.toml", help="the jobs ([[job]] tables)")
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory (one folder per job)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--jobs", "-j", type=jobs_arg, default=1, metavar="N",
+                   help="builds run at a time in local processes (auto: one per usable core)")
+    g.add_argument("--cluster", metavar="ADDRESS", default=None,
+                   help="run the builds as Ray tasks on the Ray cluster at ADDRESS (HOST:PORT of "
+                        "`ray start --head`); needs pip install 'dissect[cluster]'")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def run(args) -> int:
+    from dissect.batch import load_jobs, run_batch, summary_table
+    from dissect.io import check_output_dir
+
+    jobs = load_jobs(args.jobs_file)
+    out = check_output_dir(args.output)
+    records, counts = run_batch(jobs, out, workers=args.jobs, cluster=args.cluster, quiet=args.quiet)
+    print(summary_table(records))
+    print(f"{len(jobs)} jobs: {counts['ran']} ran, {counts['reused']} done before, {counts['lost']} lost; "
+          f"wrote {out}/summary.csv")
+    return 1 if counts["lost"] else 0
