@@ -1,0 +1,160 @@
+"""Seed portfolios (dissect design --jobs, --cluster) and batch builds
+(dissect batch), in local processes and on a Ray cluster that the tests
+start on this machine (ray.init on the loopback, 2 CPUs)."""
+import json
+import os
+import signal
+import time
+
+import pytest
+import trimesh
+
+from tests.conftest import ROOT, run_cli
+
+LBLOCK, BOX = ROOT / "examples" / "lblock.stl", ROOT / "examples" / "box.stl"
+PAIR = [LBLOCK, BOX, "--pieces", 4, "-r", 8, "--time-limit", 60, "--quiet"]
+# on this pair seed 1 finds a puzzle in 60 search steps and seed 0 needs more (92 + the exact end game)
+WINNER = 1
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """--jobs 1 runs of seed 1 (the winner of seeds 0..1) and seed 0."""
+    d = tmp_path_factory.mktemp("ref")
+    out = {}
+    for seed in (0, 1):
+        r = run_cli("design", *PAIR, "--seed", seed, "-o", d / f"s{seed}")
+        assert r.returncode == 0, r.stderr
+        out[seed] = (d / f"s{seed}" / "puzzle.json").read_bytes()
+    return out
+
+
+def _report(out):
+    return json.loads((out / "report.json").read_text())
+
+
+def test_local_portfolio_first_is_the_one_seed_run(tmp_path, reference):
+    out = tmp_path / "p"
+    r = run_cli("design", *PAIR, "--jobs", 2, "-o", out)
+    assert r.returncode == 0, r.stderr
+    assert (out / "puzzle.json").read_bytes() == reference[WINNER]
+    pf = _report(out)["portfolio"]
+    assert pf["winner"] == WINNER and pf["seeds"] == [0, 1] and pf["rule"] == "first"
+    assert pf["engine"] == "processes"
+    st = {o["seed"]: o["status"] for o in pf["outcomes"]}
+    assert st[WINNER] == "valid" and st[0] in ("cancelled", "valid")
+
+
+def test_jobs_argument(tmp_path):
+    r = run_cli("design", *PAIR, "--jobs", 0, "-o", tmp_path / "x")
+    assert r.returncode == 2 and "--jobs" in r.stderr
+    r = run_cli("design", *PAIR, "--jobs", "many", "-o", tmp_path / "x")
+    assert r.returncode == 2
+
+
+def _sleeper(report, seconds):
+    report({"pid": os.getpid()}, force=True)
+    time.sleep(seconds)
+    return os.getpid()
+
+
+def test_a_killed_process_is_retried_then_skipped():
+    from dissect.workers import ProcessPool
+    with ProcessPool(2, min_interval=0) as pool:
+        pool.submit("once", _sleeper, 1.0)
+        pool.submit("always", _sleeper, 1.0)
+        killed, seen, t = set(), {}, time.monotonic()
+        while pool.pending() and time.monotonic() - t < 60:
+            for kind, key, value in pool.events(0.1):
+                seen.setdefault(key, []).append(kind)
+                if kind == "start" and (key == "always" or key not in killed):
+                    killed.add(key)
+                    os.kill(value["pid"], signal.SIGKILL)
+    assert not pool.pending(), "the pool hung"
+    assert seen["once"][-1] == "done" and "retry" in seen["once"]
+    assert seen["always"][-1] == "lost"
+
+
+def test_batch_rejects_a_per_job_jobs_option(tmp_path):
+    jobs = tmp_path / "jobs.toml"
+    jobs.write_text('[[job]]\nmesh_a = "a.stl"\nmesh_b = "b.stl"\npieces = 4\nprinter = "prusa-mk4"\n'
+                    'name = "x"\nseed = [0, 1]\njobs = 2\n')
+    r = run_cli("batch", jobs, "-o", tmp_path / "out")
+    assert r.returncode == 2 and "jobs" in r.stderr
+
+
+# ------------------------------------------------------------------ Ray
+@pytest.fixture(scope="module")
+def cluster():
+    """A Ray cluster of this machine, 2 CPUs, for this module; its address on the loopback."""
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, object_store_memory=100 * 2**20,
+             log_to_driver=False, logging_level="ERROR")
+    port = ray.get_runtime_context().gcs_address.rsplit(":", 1)[1]
+    yield f"127.0.0.1:{port}"
+    ray.shutdown()
+
+
+def test_ray_portfolio_matches_the_one_seed_run(tmp_path, cluster, reference):
+    out = tmp_path / "p"
+    r = run_cli("design", *PAIR, "--jobs", 2, "--cluster", cluster, "-o", out)
+    assert r.returncode == 0, r.stderr
+    assert (out / "puzzle.json").read_bytes() == reference[WINNER]
+    pf = _report(out)["portfolio"]
+    assert pf["winner"] == WINNER and pf["engine"] == "ray" and pf["cluster"] == cluster
+
+
+def test_ray_killed_worker_does_not_hang(cluster, reference):
+    """The first worker to start is killed: Ray runs its task again and the
+    portfolio ends with the same puzzle."""
+    from solver.params import Params
+    from solver.portfolio import design_portfolio
+    from solver.puzzle import dumps
+    from solver.voxelize import form_names, voxelize_pair
+    a, b, vparams = voxelize_pair(LBLOCK, BOX, 8, "z", "z", tuple(form_names(LBLOCK, BOX)))
+    meta = {"voxelization": {k: v for k, v in vparams.items() if k != "count_search"},
+            "meshes": [str(LBLOCK), str(BOX)], "resolution": 8, "up": ["z", "z"]}
+    killed = []
+
+    def on_event(kind, seed, value):
+        if kind == "start" and not killed:
+            killed.append(seed)
+            os.kill(value["pid"], signal.SIGKILL)
+
+    t = time.monotonic()
+    res = design_portfolio(a, b, Params.default(pieces=4, seed=0, time_limit=60.0), 2, "first", 8.0, meta,
+                           cluster=cluster, quiet=True, on_event=on_event)
+    assert killed and time.monotonic() - t < 200
+    assert res.puzzle is not None
+    assert dumps(res.puzzle).encode() == reference[WINNER]
+
+
+def test_ray_batch_of_three_matches_one_seed_runs(tmp_path, cluster):
+    for name, ext in (("brick_a", (6, 4, 4)), ("brick_b", (4, 4, 6))):
+        trimesh.creation.box(ext).export(tmp_path / f"{name}.stl")
+    jobs = tmp_path / "jobs.toml"
+    jobs.write_text('[defaults]\nmesh_a = "brick_a.stl"\nmesh_b = "brick_b.stl"\npieces = 3\nresolution = 6\n'
+                    'printer = "prusa-mk4"\nvoxel_size = 10\ntime_limit = 60\ndrops = 1\n\n'
+                    '[[job]]\nname = "bricks"\nseed = [0, 1, 2]\n')
+    out = tmp_path / "out"
+    r = run_cli("batch", jobs, "-o", out, "--cluster", cluster, "--quiet")
+    assert r.returncode == 0, r.stderr
+    names = ["bricks-s0", "bricks-s1", "bricks-s2"]
+    for n in names:
+        assert n in r.stdout
+        for f in ("puzzle.json", "report.json", "sim.json", "fab", "manual", "job.json"):
+            assert (out / n / f).exists(), (n, f)
+    lines = (out / "summary.csv").read_text().splitlines()
+    assert lines[0].startswith("job,valid,") and len(lines) == 4
+    # the same seeds designed alone, in one process
+    for seed, n in enumerate(names):
+        d = tmp_path / f"one{seed}"
+        r1 = run_cli("design", tmp_path / "brick_a.stl", tmp_path / "brick_b.stl", "--pieces", 3, "-r", 6,
+                     "--seed", seed, "--voxel-size", 10, "--time-limit", 60, "--quiet", "-o", d)
+        assert r1.returncode == 0, r1.stderr
+        assert (d / "puzzle.json").read_bytes() == (out / n / "puzzle.json").read_bytes()
+    # resumable: nothing is redone (and no cluster is needed for that)
+    t = time.monotonic()
+    r2 = run_cli("batch", jobs, "-o", out, "--quiet")
+    assert r2.returncode == 0, r2.stderr
+    assert "3 done before" in r2.stdout and time.monotonic() - t < 30
