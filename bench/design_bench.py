@@ -19,7 +19,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor
 from datetime import date
 from pathlib import Path
 
@@ -40,7 +39,8 @@ PAIRS = {
 }
 
 
-def run_one(name: str, seed: int, time_limit: float) -> dict:
+def run_one(report, name: str, seed: int, time_limit: float) -> dict:
+    """One (pair, seed) run, as a task of dissect.workers (report: its progress)."""
     sys.path.insert(0, str(ROOT))
     from solver.design import design_models
     from solver.params import Params
@@ -53,6 +53,7 @@ def run_one(name: str, seed: int, time_limit: float) -> dict:
 
     def progress(depth, stats):
         best["depth"] = max(best["depth"], depth)
+        report({"depth": best["depth"]})
 
     t = time.perf_counter()
     r = design_models(a, b, Params.default(pieces=m, seed=seed, time_limit=time_limit), progress=progress)
@@ -67,6 +68,24 @@ def run_one(name: str, seed: int, time_limit: float) -> dict:
             ref = subprocess.run([sys.executable, str(REFERENCE), str(p)], capture_output=True, text=True)
             row["reference_valid"] = ref.returncode == 0
     return row
+
+
+def run_all(jobs, time_limit: float, workers: int, cluster=None) -> list[dict]:
+    """Every (pair, seed) on the workers of dissect.workers (the pool of the
+    seed portfolio: local processes, or Ray tasks with --cluster)."""
+    sys.path.insert(0, str(ROOT))
+    from dissect.workers import open_pool
+    rows = {}
+    with open_pool(workers, cluster, task_timeout=time_limit * 1.5 + 120) as pool:
+        for j in jobs:
+            pool.submit(j, run_one, j[0], j[1], time_limit)
+        while pool.pending():
+            for kind, key, value in pool.events(1.0):
+                if kind == "done":
+                    rows[key] = value
+                elif kind in ("lost", "error"):
+                    print(f"{key}: {kind}: {value}", file=sys.stderr)
+    return [rows[j] for j in jobs if j in rows]
 
 
 def table(rows: list[dict], seeds: int, time_limit: float) -> str:
@@ -131,6 +150,7 @@ def main():
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--cluster", metavar="ADDRESS", help="run on this Ray cluster instead")
     ap.add_argument("--pairs", default=",".join(PAIRS))
     ap.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     ap.add_argument("--json", metavar="FILE", help="also write the raw rows")
@@ -143,8 +163,7 @@ def main():
             sys.exit(f"needs the test meshes in {MESHES}")
         names = [n for n in a.pairs.split(",") if n]
         jobs = [(n, s) for n in names for s in range(a.seeds)]
-        with ProcessPoolExecutor(a.jobs) as ex:
-            rows = list(ex.map(run_one, [j[0] for j in jobs], [j[1] for j in jobs], [a.time_limit] * len(jobs)))
+        rows = run_all(jobs, a.time_limit, a.jobs, a.cluster)
     text = table(rows, a.seeds, a.time_limit)
     print(text)
     if a.json:
