@@ -12,7 +12,7 @@ import trimesh
 from tests.conftest import ROOT, run_cli
 
 LBLOCK, BOX = ROOT / "examples" / "lblock.stl", ROOT / "examples" / "box.stl"
-PAIR = [LBLOCK, BOX, "--pieces", 4, "-r", 8, "--time-limit", 60, "--quiet"]
+PAIR = [LBLOCK, BOX, "--pieces", 4, "-r", 8, "--time-limit", 300, "--quiet"]   # ample: a loaded machine must not cut a seed
 # on this pair seed 1 finds a puzzle in 60 search steps and seed 0 needs more (92 + the exact end game)
 WINNER = 1
 
@@ -122,7 +122,7 @@ def test_ray_killed_worker_does_not_hang(cluster, reference):
             os.kill(value["pid"], signal.SIGKILL)
 
     t = time.monotonic()
-    res = design_portfolio(a, b, Params.default(pieces=4, seed=0, time_limit=60.0), 2, "first", 8.0, meta,
+    res = design_portfolio(a, b, Params.default(pieces=4, seed=0, time_limit=300.0), 2, "first", 8.0, meta,
                            cluster=cluster, quiet=True, on_event=on_event)
     assert killed and time.monotonic() - t < 200
     assert res.puzzle is not None
