@@ -21,7 +21,7 @@ import numpy as np
 
 from solver.grid import DIR_NAMES, DIR_VECTORS
 
-from .solid import SolidMesh, from_manifold, to_manifold
+from .solid import SolidMesh, from_manifold, manifold_of, to_manifold
 
 DEFAULT_DEPTH_MM = 0.6
 FILL = 0.72           # the text's bounding box fills at most this share of the flat square
@@ -100,10 +100,10 @@ class TextCutter:
             # welding: OpenCascade tessellates each face separately
             import manifold3d as m3
             mesh = m3.Mesh64(vert_properties=v, tri_verts=f.astype(np.uint32))
-            mesh.merge()
-            m = m3.Manifold(mesh)
-            if m.status() != m3.Error.NoError:
-                raise RuntimeError(f"the outline of text {text!r} is not a closed solid ({m.status()})")
+            try:
+                m = manifold_of(mesh, merge=True)
+            except ValueError as e:
+                raise RuntimeError(f"the outline of text {text!r} is not a closed solid ({e})") from None
             self._unit[text] = from_manifold(m)
         return self._unit[text]
 

@@ -262,6 +262,8 @@ def run_fab(puzzle, printer_name: str, out_dir, voxel_size_mm: float | None = No
         if j.label is not None:
             j.label.up = _label_up(j.rotation, j.label.direction)
             cut = engrave(solid, cutter.cutter(j.label, s, h))
+            if cut.status().name != "NoError":   # manifold3d 4 raises on volume() of a failed result
+                raise RunFailure(f"internal check failed: engraving piece {j.id} failed ({cut.status().name})")
             removed = solid.volume() - cut.volume()
             if not removed > 0:
                 raise RunFailure(f"internal check failed: the label of piece {j.id} removed no material")

@@ -154,8 +154,26 @@ def to_manifold(mesh: SolidMesh):
     """A manifold3d.Manifold of the mesh; raises ValueError if it is not an
     oriented closed 2-manifold (a bug: every solid made here must be)."""
     import manifold3d as m3
-    m = m3.Manifold(m3.Mesh64(vert_properties=np.ascontiguousarray(mesh.vertices, dtype=np.float64),
-                              tri_verts=np.ascontiguousarray(mesh.faces, dtype=np.uint32)))
+    return manifold_of(m3.Mesh64(vert_properties=np.ascontiguousarray(mesh.vertices, dtype=np.float64),
+                                 tri_verts=np.ascontiguousarray(mesh.faces, dtype=np.uint32)))
+
+
+def manifold_of(mesh64, merge: bool = False):
+    """manifold3d.Manifold(mesh64), optionally after welding the vertices of
+    its open edges (Mesh64.merge); raises ValueError if the result is not an
+    oriented closed 2-manifold. Works with manifold3d 3.x and 4.x: in 3.x
+    merge() merges in place (returns a bool) and the constructor reports a
+    bad mesh in status(); in 4.x merge() returns a merged copy and the
+    constructor raises ManifoldError."""
+    import manifold3d as m3
+    if merge:
+        merged = mesh64.merge()
+        if isinstance(merged, m3.Mesh64):
+            mesh64 = merged
+    try:
+        m = m3.Manifold(mesh64)
+    except getattr(m3, "ManifoldError", ()) as e:
+        raise ValueError(f"mesh is not manifold ({e})") from None
     if m.status() != m3.Error.NoError:
         raise ValueError(f"mesh is not manifold ({m.status()})")
     return m

@@ -13,7 +13,7 @@ from fab.faces import face_set
 from fab.labels import label_text
 from fab.meshio import read_3mf_objects
 from fab.pipeline import adjacent_pairs, run_fab
-from fab.solid import inset_solid, to_manifold
+from fab.solid import SolidMesh, inset_solid, manifold_of, to_manifold
 from solver import samples
 from solver.grid import DIR_NAMES, DIR_VECTORS
 from solver.puzzle import from_label_grids
@@ -92,6 +92,21 @@ def test_internal_seams_stay_solid():
 
 
 # ---------------------------------------------------------- faces & labels
+
+def test_manifold_checks_hold_across_manifold3d_versions():
+    """manifold3d 3.x merges in place and reports a bad mesh in status(); 4.x
+    returns a merged copy and raises ManifoldError. Either way: an open mesh
+    is a ValueError, and merge=True welds a cube whose faces share no vertex."""
+    box = trimesh.creation.box((1, 1, 1))
+    with pytest.raises(ValueError, match="not manifold"):
+        to_manifold(SolidMesh(box.vertices, box.faces[:-1]))   # one triangle missing
+    tris = box.vertices[box.faces].reshape(-1, 3)                # every triangle its own vertices
+    mesh = m3.Mesh64(vert_properties=np.ascontiguousarray(tris, dtype=np.float64),
+                     tri_verts=np.arange(len(tris), dtype=np.uint32).reshape(-1, 3))
+    with pytest.raises(ValueError, match="not manifold"):
+        manifold_of(mesh)
+    assert manifold_of(mesh, merge=True).volume() == pytest.approx(1.0)
+
 
 def test_faces_hidden_and_walls():
     p = samples.nested_cups()
