@@ -1,25 +1,57 @@
-# Two set-up commands (README): `make demo` and `make test`. Each creates
-# .venv with Python 3.11 and installs the project into it when needed.
+# Two set-up commands (README): `make demo` and `make test`. Each installs
+# exactly the versions in uv.lock into .venv (Python 3.11), with uv itself
+# pinned and bootstrapped by pip into .uv/ (so only python3.11 + pip are needed).
 PYTHON ?= $(shell command -v python3.11 2>/dev/null || command -v python3)
+# the interpreter itself, not a launcher such as a pyenv shim (uv would
+# otherwise see a different interpreter each time and recreate .venv)
+PYEXE  := $(shell $(PYTHON) -c 'import sys; print(sys.executable)' 2>/dev/null)
+UV_VERSION := 0.13.8
+UVDIR  := .uv
+UV     := $(UVDIR)/bin/uv
 VENV   := .venv
-STAMP  := $(VENV)/.installed
 BIN    := $(VENV)/bin
 
-$(STAMP): pyproject.toml
-	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e .
-	touch $(STAMP)
+export UV_PROJECT_ENVIRONMENT := $(VENV)
+export UV_PYTHON := $(PYEXE)
+export UV_PYTHON_DOWNLOADS := never
 
-.PHONY: demo test install clean
-install: $(STAMP)
+.PHONY: demo test sync check-lock upgrade test-latest install clean
+install: sync
 
-demo: $(STAMP)
+$(UV):
+	$(PYTHON) -m venv $(UVDIR)
+	$(UVDIR)/bin/python -m pip install --quiet --disable-pip-version-check uv==$(UV_VERSION)
+
+# exact: installs what uv.lock says (and removes what it does not), in well
+# under a second when .venv already matches
+sync: $(UV)
+	$(UV) sync --frozen --extra dev
+
+demo: sync
 	$(BIN)/dissect build examples/sofa.obj examples/bottle.obj --up-a y --up-b y --pieces 5 \
 		--resolution 10 --seed 2 --printer prusa-mk4 --voxel-size 10 -o out/demo
 
-test: $(STAMP)
+# uv.lock must agree with pyproject.toml, and the installed set must be consistent
+check-lock: $(UV)
+	$(UV) lock --check
+	$(UV) pip check --python $(BIN)/python
+
+test: sync check-lock
 	$(BIN)/python -m pytest
+
+# refresh uv.lock to the newest releases that pyproject.toml allows, then test them
+upgrade: $(UV)
+	$(UV) lock --upgrade
+	$(MAKE) test
+
+# the suite against the newest releases, in a throwaway environment (uv.lock untouched)
+test-latest: $(UV)
+	@set -e; d=$$(mktemp -d); trap 'rm -rf "$$d"' EXIT; \
+	$(UV) venv --quiet --python $(PYEXE) "$$d/venv"; \
+	$(UV) pip install --quiet --python "$$d/venv/bin/python" --upgrade -e '.[dev]'; \
+	$(UV) pip check --python "$$d/venv/bin/python"; \
+	$(UV) pip list --python "$$d/venv/bin/python" | grep -E -i '^(manifold3d|trimesh|numpy|scipy|cadquery|python-sat|ortools|pybullet|libigl|pytest) '; \
+	"$$d/venv/bin/python" -m pytest -p no:cacheprovider
 
 clean:
 	rm -rf out .pytest_cache
