@@ -42,10 +42,10 @@ PAIRS = {
 
 def run_one(name: str, seed: int, time_limit: float) -> dict:
     sys.path.insert(0, str(ROOT))
-    from solver.design import design_models
-    from solver.params import Params
-    from solver.puzzle import save
-    from solver.voxelize import voxelize_pair
+    from dissect.solver.design.designer import design_models
+    from dissect.solver.design.params import Params
+    from dissect.core.puzzle import save
+    from dissect.solver.voxelize import voxelize_pair
 
     a_file, up_a, b_file, up_b, res, m, _, _ = PAIRS[name]
     a, b, _ = voxelize_pair(MESHES / a_file, MESHES / b_file, res, up_a, up_b)

@@ -56,7 +56,7 @@ def random_partition(shape=(10, 10, 10), pieces: int = 25, seed: int = 0) -> np.
 
 
 def default_puzzle():
-    from solver.samples import make_puzzle
+    from dissect.core.samples import make_puzzle
     return make_puzzle(random_partition(), None, "cube25", forms=2, voxel_size_mm=10.0)
 
 
@@ -69,8 +69,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-gcode", action="store_true", help="skip slicing")
     args = ap.parse_args(argv)
 
-    from fab.pipeline import run_fab
-    from solver.puzzle import load
+    from dissect.fab.pipeline import run_fab
+    from dissect.core.puzzle import load
 
     puzzle = load(args.puzzle) if args.puzzle else default_puzzle()
     times = []

@@ -28,9 +28,9 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from solver.interlock import Request, interlock, to_puzzle  # noqa: E402
-from solver.interlock_shape import primitive  # noqa: E402
-from solver.verify import verify  # noqa: E402
+from dissect.solver.interlock.search import Request, interlock, to_puzzle  # noqa: E402
+from dissect.solver.interlock.shape import primitive  # noqa: E402
+from dissect.core.verify import verify  # noqa: E402
 
 HEADING = "## Interlocking 4x4x4 cube (paper Figure 16) — `bench/interlock_cube.py`"
 # Tang et al. 2019, section 6 / Figure 16: results found within 48 hours

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fab.manual import write_manual
-from fab.manual.samples import peeled
-from solver.puzzle import load
+from dissect.manual import write_manual
+from dissect.manual.samples import peeled
+from dissect.core.puzzle import load
 
 
 def main():

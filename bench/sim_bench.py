@@ -17,10 +17,10 @@ import time
 
 import numpy as np
 
-from solver import samples
-from solver.puzzle import load
-from solver.verify import verify
-from sim.runner import simulate
+from dissect.core import samples
+from dissect.core.puzzle import load
+from dissect.core.verify import verify
+from dissect.sim.runner import simulate
 
 
 def compartment_box(ny: int = 2, nz: int = 2, nx: int = 2) -> np.ndarray:

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from solver.voxelize import voxelize_pair
+from dissect.solver.voxelize import voxelize_pair
 
 
 def meshes(tmp: Path):

@@ -1,9 +1,9 @@
 """dissect: design steady 3D dissection puzzles and take them to the printer.
 
-This package holds what every stage shares: the command line (`dissect.cli`),
-error types, atomic output and progress reporting. The stages themselves live
-in the top-level packages `solver` (mesh -> voxels -> puzzle.json, checker),
-`fab` (puzzle.json -> print job, manual) and `sim` (puzzle.json -> steadiness).
+The one import namespace of the project, in one-way layers (docs/architecture.md):
+`dissect.core` (shared model and helpers) <- `dissect.render` (pictures) <- the
+stages `dissect.solver`, `dissect.fab`, `dissect.sim`, `dissect.manual` <-
+`dissect.pipeline` (`build`) <- `dissect.cli` (the `dissect` command).
 """
 
 __version__ = "0.1.0"

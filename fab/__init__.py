@@ -1,6 +1,5 @@
-"""Fabrication: puzzle.json -> print job (`dissect fab`, `dissect printers`).
+"""The fab stage: puzzle.json + a printer profile -> printable solids, plates, 3MF/STL and G-code.
 
-`fab.pipeline.run_fab` is the entry point; docs/fab.md describes the rules
-(clearance, labels, orientation, plates, slicer). `fab.manual` (the assembly
-manual) is a separate stage.
+`dissect.fab.pipeline.run_fab` is the entry point; docs/fab.md describes the
+rules (clearance, labels, orientation, plates, slicer).
 """

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.grid import DIR_VECTORS
+from dissect.core.grid import DIR_VECTORS
 
 from .solid import occupancy
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.grid import DIR_NAMES, DIR_VECTORS
+from dissect.core.grid import DIR_NAMES, DIR_VECTORS
 
 from .solid import SolidMesh, from_manifold, to_manifold
 
@@ -80,7 +80,7 @@ class TextCutter:
 
     def __init__(self, font_path=None):
         if font_path is None:
-            from solver.render import font_path as _fp
+            from dissect.render.draw import font_path as _fp
             font_path = _fp()
         self.font_path = str(font_path)
         self._unit: dict[str, SolidMesh] = {}

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 
 from dissect import __version__
-from solver.grid import DIR_NAMES
+from dissect.core.grid import DIR_NAMES
 
 from .plates import SPACING_MM
 

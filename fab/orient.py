@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.grid import DIR_VECTORS, ROTATIONS
+from dissect.core.grid import DIR_VECTORS, ROTATIONS
 
 from .faces import FaceSet
 from .labels import LabelPlacement, label_text, up_direction

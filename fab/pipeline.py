@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from dissect.errors import InputError, RunFailure
-from dissect.io import check_output_dir, staged_output, write_bytes_atomic, write_json_atomic
-from dissect.progress import warn
+from dissect.core.errors import InputError, RunFailure
+from dissect.core.io import check_output_dir, staged_output, write_bytes_atomic, write_json_atomic
+from dissect.core.progress import warn
 
 from . import faces as facemod
 from . import manifest as fab_manifest
@@ -55,7 +55,7 @@ def _check_number(value, what: str, unit: str = "mm") -> float:
 
 
 def _load_puzzle(puzzle):
-    from solver.puzzle import Puzzle, load
+    from dissect.core.puzzle import Puzzle, load
     if isinstance(puzzle, Puzzle):
         return puzzle
     if isinstance(puzzle, (str, Path)):
@@ -279,7 +279,7 @@ def run_fab(puzzle, printer_name: str, out_dir, voxel_size_mm: float | None = No
     width = max(2, len(str(max(j.id for j in jobs))))
     meshes = {j.id: from_manifold(j.final) for j in jobs}
     names = {j.id: f"piece_{j.id:0{width}d}" for j in jobs}
-    from solver.render import piece_color
+    from dissect.render.draw import piece_color
 
     form_files = assembled_names([f.name for f in puzzle.forms])
     plate_list = []

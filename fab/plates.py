@@ -57,7 +57,7 @@ def pack(footprints: list[tuple[float, float]], usable_xy, spacing_mm: float = S
     try:
         from rectpack import PackingBin, PackingMode, SORT_AREA, MaxRectsBssf, newPacker
     except ImportError:
-        from dissect.errors import RunFailure
+        from dissect.core.errors import RunFailure
         raise RunFailure("the plate packer needs the rectpack package: pip install rectpack") from None
 
     packer = newPacker(mode=PackingMode.Offline, bin_algo=PackingBin.BBF, pack_algo=MaxRectsBssf,

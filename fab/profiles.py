@@ -13,7 +13,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dissect.errors import InputError
+from dissect.core.errors import InputError
 
 
 

@@ -14,9 +14,9 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from dissect.errors import InputError, RunFailure
-from dissect.io import write_text_atomic
-from dissect.progress import warn
+from dissect.core.errors import InputError, RunFailure
+from dissect.core.io import write_text_atomic
+from dissect.core.progress import warn
 
 SLICER_NAMES = ("prusa-slicer", "PrusaSlicer", "prusa-slicer-console")
 TIMEOUT_S = 900

@@ -40,7 +40,7 @@ def _visual_urdf(boxes_mm, centre_mm, rgba, name) -> str:
 def render_frames(model: FormModel, spec: TestSpec, frames: list, caption: str = "") -> list:
     """PIL images of recorded frames (poses: pid -> (R, t_mm))."""
     from PIL import Image, ImageDraw, ImageFont
-    from solver.render import font_path, piece_color
+    from dissect.render.draw import font_path, piece_color
     pb = pybullet()
     c = pb.connect(pb.DIRECT)
     tmp = tempfile.mkdtemp(prefix="dissect-render-")

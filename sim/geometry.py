@@ -27,7 +27,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from solver.blocking import blocking_graphs
+from dissect.core.blocking import blocking_graphs
 
 
 @dataclass

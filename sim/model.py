@@ -15,8 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .fit import FitPads, build_fit, pad_force_mn  # noqa: F401 - pad_force_mn is part of the model API
-from .geometry import (MassProperties, Pad, confined, face_windows, fit_pads, mass_properties, merge_boxes,
-                       touching_pairs)
+from .geometry import MassProperties, Pad, confined, face_windows, fit_pads, mass_properties, merge_boxes, touching_pairs
 
 # PLA-on-PLA static friction of FDM prints: 0.12-0.38 depending on how the
 # filament lines of the two faces cross (Santana, Lino Alves, Sabino Netto,

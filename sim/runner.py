@@ -9,7 +9,7 @@ Same puzzle, parameters and seed: the same report, byte for byte.
 """
 from __future__ import annotations
 
-from dissect.errors import InputError
+from dissect.core.errors import InputError
 
 from . import scenarios
 from .model import SimParams, build_form
@@ -142,7 +142,7 @@ def simulate(puzzle, forms=None, tests=("shake", "drop"), friction=None, drop_he
               "parameters": _parameters(params, puzzle, voxel_size_mm, seed, tests)}
     if out_dir is not None:
         from pathlib import Path
-        from dissect.io import write_json_atomic
+        from dissect.core.io import write_json_atomic
         out_dir = Path(out_dir)
         if render and worst is not None:
             from .frames import write_worst

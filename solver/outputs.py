@@ -11,10 +11,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from dissect.io import staged_output, write_json_atomic
+from dissect.core.io import staged_output, write_json_atomic
 
-from .preview import form_image, puzzle_overview
-from .puzzle import save
+from dissect.render.preview import form_image, puzzle_overview
+from dissect.core.puzzle import save
 
 
 def write_run(out_dir, puzzle, report: dict, write_partial: Callable[[Path], None] | None = None) -> None:

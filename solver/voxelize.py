@@ -33,9 +33,9 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
-from dissect.errors import InputError
+from dissect.core.errors import InputError
 
-from .grid import FACE6, boundary
+from dissect.core.grid import FACE6, boundary
 
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
 SAMPLES_PER_AXIS = 4

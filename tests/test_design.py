@@ -4,8 +4,8 @@ import json
 import pytest
 import trimesh
 
-from solver import puzzle as pz
-from solver.verify import verify
+from dissect.core import puzzle as pz
+from dissect.core.verify import verify
 
 
 @pytest.fixture(scope="module")

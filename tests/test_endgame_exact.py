@@ -2,15 +2,15 @@
 import numpy as np
 import pytest
 
-from solver.design import design_models
-from solver.endgame_exact import EndTimeLimit, check_state, finish
-from solver.gridops import candidate_transforms
-from solver.grid import boundary
-from solver.params import Params
-from solver.search import Stats, make_inputs, search
-from solver.state import DELETED, initial_state
-from solver.verify import verify
-from solver.voxelize import VoxelModel
+from dissect.solver.design.designer import design_models
+from dissect.solver.design.endgame import EndTimeLimit, check_state, finish
+from dissect.solver.design.alignments import candidate_transforms
+from dissect.core.grid import boundary
+from dissect.solver.design.params import Params
+from dissect.solver.design.search import Stats, make_inputs, search
+from dissect.solver.design.state import DELETED, initial_state
+from dissect.core.verify import verify
+from dissect.solver.voxelize import VoxelModel
 
 
 def lblock():

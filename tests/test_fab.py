@@ -7,16 +7,16 @@ import numpy as np
 import pytest
 import trimesh
 
-from dissect.errors import InputError
-from fab import orient, plates, profiles
-from fab.faces import face_set
-from fab.labels import label_text
-from fab.meshio import read_3mf_objects
-from fab.pipeline import adjacent_pairs, run_fab
-from fab.solid import inset_solid, to_manifold
-from solver import samples
-from solver.grid import DIR_NAMES, DIR_VECTORS
-from solver.puzzle import from_label_grids
+from dissect.core.errors import InputError
+from dissect.fab import orient, plates, profiles
+from dissect.fab.faces import face_set
+from dissect.fab.labels import label_text
+from dissect.fab.meshio import read_3mf_objects
+from dissect.fab.pipeline import adjacent_pairs, run_fab
+from dissect.fab.solid import inset_solid, to_manifold
+from dissect.core import samples
+from dissect.core.grid import DIR_NAMES, DIR_VECTORS
+from dissect.core.puzzle import from_label_grids
 
 S = 5.0  # mm: small voxels keep the tests fast
 
@@ -185,7 +185,7 @@ def test_bad_profile_is_named(tmp_path):
 
 def _glyph(text, n):
     from PIL import Image, ImageDraw, ImageFont
-    from solver.render import font_path
+    from dissect.render.draw import font_path
     font = ImageFont.truetype(str(font_path()), 200)
     img = Image.new("L", (400, 300), 0)
     ImageDraw.Draw(img).text((20, 20), text, fill=255, font=font)
@@ -373,7 +373,7 @@ def test_bed_label_and_supports_when_nothing_is_hidden(tmp_path):
     assert _iou(got, want) > 0.6 and _iou(got, want) > _iou(got, want[:, ::-1]) + 0.15
     assert two["supported_area_mm2"] > 0
     assert man["plates"][0]["supports"] is True
-    from fab.slicer import make_ini
+    from dissect.fab.slicer import make_ini
     ini = make_ini(profiles.load("prusa-mk4"), True)
     assert "support_material = 1" in ini and "support_material_auto = 1" in ini
 
@@ -396,7 +396,7 @@ def test_rerun_removes_files_of_the_earlier_run(tmp_path):
 
 
 def test_assembled_file_names_are_safe_and_unique():
-    from fab.pipeline import assembled_names
+    from dissect.fab.pipeline import assembled_names
     assert assembled_names(["cups a", "cups_a", "../x", "kitten"]) == {
         "cups a": "assembled/cups_a.3mf", "cups_a": "assembled/cups_a_2.3mf",
         "../x": "assembled/x.3mf", "kitten": "assembled/kitten.3mf"}

@@ -6,9 +6,9 @@ import subprocess
 
 import pytest
 
-from fab import slicer
-from solver import samples
-from solver.puzzle import save
+from dissect.fab import slicer
+from dissect.core import samples
+from dissect.core.puzzle import save
 
 
 @pytest.fixture(scope="module")
@@ -102,8 +102,8 @@ def test_prusaslicer_reads_edge_contacts_as_manifold(tmp_path):
     """A piece whose voxels touch only along edges and at a corner: PrusaSlicer
     (which welds vertices by position) still finds every object manifold."""
     import numpy as np
-    from fab.pipeline import run_fab
-    from solver.puzzle import from_label_grids
+    from dissect.fab.pipeline import run_fab
+    from dissect.core.puzzle import from_label_grids
     g = np.zeros((3, 3, 3), int)
     for v in ([0, 0, 0], [1, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [2, 1, 2], [1, 1, 2], [2, 2, 1], [2, 2, 2]):
         g[tuple(v)] = 1

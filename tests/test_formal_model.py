@@ -2,8 +2,8 @@
 requirement violating only that requirement. G[d, a, b]: b blocks a along d."""
 import numpy as np
 
-from solver.formal_model import ALL, exact_option, options, requirement1, requirement2, requirement3
-from solver.grid import DIR_INDEX
+from dissect.solver.design.formal_model import ALL, exact_option, options, requirement1, requirement2, requirement3
+from dissect.core.grid import DIR_INDEX
 
 X, MX, Y, MY, Z, MZ = (DIR_INDEX[n] for n in ("+x", "-x", "+y", "-y", "+z", "-z"))
 
@@ -80,7 +80,7 @@ def test_all_met_and_r_only():
 
 
 def test_exact_option_finds_smallest_fix():
-    from solver.blocking import gi_fast
+    from dissect.core.blocking import gi_fast
     # [P_1, R] was interlocking: R holds P_1 in all directions but +x. P_2 is
     # then taken from R right in front of P_1 (P_1 | P_2 along x), leaving +x.
     G = graph(3)

@@ -10,13 +10,13 @@ import json
 import numpy as np
 import pytest
 
-from dissect.errors import InputError
-from solver import interlock_sat
-from solver.grid import DIR_INDEX, DIR_NAMES, shift
-from solver.interlock import Request, interlock, size_bounds, to_puzzle
-from solver.interlock_shape import load_shape, primitive
-from solver.puzzle import load
-from solver.verify import verify
+from dissect.core.errors import InputError
+from dissect.solver.interlock import exact as interlock_sat
+from dissect.core.grid import DIR_INDEX, DIR_NAMES, shift
+from dissect.solver.interlock.search import Request, interlock, size_bounds, to_puzzle
+from dissect.solver.interlock.shape import load_shape, primitive
+from dissect.core.puzzle import load
+from dissect.core.verify import verify
 
 
 # --------------------------------------------------------------- brute force
@@ -142,7 +142,7 @@ def test_exact_recursive(m, seed):
 
 def random_partition(rng, dims=(3, 3, 3), m=4):
     """Random face-connected pieces grown from m seeds (a test fixture)."""
-    from solver.grid import DIR_VECTORS
+    from dissect.core.grid import DIR_VECTORS
     g = np.zeros(dims, np.int32)
     cells = np.argwhere(np.ones(dims, bool))
     for i, c in enumerate(cells[rng.choice(len(cells), m, replace=False)], start=1):
@@ -162,8 +162,8 @@ def test_checker_interlocking_report_matches_brute_force():
     """The checker's conventional key and recursive verdict against brute
     force, on the solver's recursive results (positives) and on random
     partitions with a valid removal order (mostly negatives)."""
-    from solver.blocking import greedy_disassembly
-    from solver.samples import make_puzzle
+    from dissect.core.blocking import greedy_disassembly
+    from dissect.core.samples import make_puzzle
     cases = []
     for m in (4, 5):
         res = solved(m, "recursive", seed=1)[1]

@@ -1,7 +1,7 @@
 """dissect.io.staged_output: all-or-nothing outputs."""
 import pytest
 
-from dissect.io import staged_output
+from dissect.core.io import staged_output
 
 
 def test_success_merges_and_replaces_stale_entries(tmp_path):

@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from dissect.errors import InputError
-from fab.manual import write_manual
-from fab.manual.compose import PARTS_PER_PAGE, page_count
-from fab.manual.plan import plan
-from fab.manual.samples import peeled, stack_and_row
-from solver import puzzle as pz
-from solver import samples
-from solver.grid import DIR_INDEX, DIR_VECTORS
-from solver.render import Camera
+from dissect.core.errors import InputError
+from dissect.manual import write_manual
+from dissect.manual.compose import PARTS_PER_PAGE, page_count
+from dissect.manual.plan import plan
+from dissect.manual.samples import peeled, stack_and_row
+from dissect.core import puzzle as pz
+from dissect.core import samples
+from dissect.core.grid import DIR_INDEX, DIR_VECTORS
+from dissect.render.draw import Camera
 
 WIDTH = 480   # small pictures keep the tests fast; the layout is resolution independent
 

@@ -5,8 +5,8 @@ import os
 import numpy as np
 import pytest
 
-from solver import puzzle as pz
-from solver import samples
+from dissect.core import puzzle as pz
+from dissect.core import samples
 
 
 def _dict():

@@ -1,8 +1,8 @@
 """`dissect sim`: exit statuses, --json, -o DIR, clear one-line errors."""
 import json
 
-from solver import samples
-from solver.puzzle import save
+from dissect.core import samples
+from dissect.core.puzzle import save
 
 QUICK = ["--shake-seconds", "0.5", "--drops", "1", "--quiet"]
 
@@ -62,8 +62,8 @@ def test_help_states_the_real_defaults():
     """The option table spells its defaults out (sim.model is not imported for
     `dissect --help`); they must be SimParams' own."""
     import re
-    from sim.cmd_sim import PARAM_OPTIONS
-    from sim.model import SimParams
+    from dissect.cli.cmd_sim import PARAM_OPTIONS
+    from dissect.sim.model import SimParams
     p = SimParams()
     for flag, field, _, text in PARAM_OPTIONS:
         stated = float(re.search(r"default ([0-9.]+)", text).group(1))

@@ -3,13 +3,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from sim.fit import overlap_fraction, pad_force_mn
-from sim.geometry import confined, fit_pads, mass_properties, merge_boxes
-from sim.model import SimParams, build_form
-from sim.scenarios import shake_offset
-from sim.verdict import judge, relative_motion
-from solver import samples
-from solver.puzzle import from_label_grids
+from dissect.sim.fit import overlap_fraction, pad_force_mn
+from dissect.sim.geometry import confined, fit_pads, mass_properties, merge_boxes
+from dissect.sim.model import SimParams, build_form
+from dissect.sim.scenarios import shake_offset
+from dissect.sim.verdict import judge, relative_motion
+from dissect.core import samples
+from dissect.core.puzzle import from_label_grids
 
 
 def _cover(boxes, shape):

@@ -7,15 +7,15 @@ and each assertion would fail if the fit, the friction or the verdict were wrong
 import numpy as np
 import pytest
 
-from dissect import jsonfmt
-from sim import scenarios
-from sim.model import SimParams, build_form
-from sim.runner import simulate
-from sim.verdict import relative_motion
-from sim.world import World
-from solver import samples
-from solver.puzzle import from_label_grids
-from solver.verify import verify
+from dissect.core import jsonfmt
+from dissect.sim import scenarios
+from dissect.sim.model import SimParams, build_form
+from dissect.sim.runner import simulate
+from dissect.sim.verdict import relative_motion
+from dissect.sim.world import World
+from dissect.core import samples
+from dissect.core.puzzle import from_label_grids
+from dissect.core.verify import verify
 
 FAST = SimParams(shake_seconds=1.0, settle_s=0.3, drop_settle_s=0.6)
 
@@ -61,7 +61,7 @@ def test_a_designed_puzzle_is_steady():
     peak; in blanket drop 5 it slides 0.26 voxel at 20 kPa (docs/sim.md), so
     this fails when the blanket is too hard or the fit too weak."""
     from pathlib import Path
-    from solver.puzzle import load
+    from dissect.core.puzzle import load
     puz = load(Path(__file__).parent / "data" / "designed_cube5_10mm.json")
     assert all(f["generalized_interlocking"] for f in verify(puz)["forms"])
     rep = simulate(puz, forms=["cubeA_2"], drops=5, params=FAST, seed=0)

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from solver.grid import boundary
-from solver.metrics import accessibility, best_overlap, compactness, compatibility, seed_suitability, signed_distance
-from solver.state import Transform, column_cost, columns
+from dissect.core.grid import boundary
+from dissect.solver.design.metrics import accessibility, best_overlap, compactness, compatibility, seed_suitability, signed_distance
+from dissect.solver.design.state import Transform, column_cost, columns
 
 
 def line(n=3):
@@ -105,9 +105,9 @@ def test_region_seeds_find_the_common_block_and_respect_deletions():
     """An L-shaped volume and the same volume turned 90 degrees about z: the
     alignment that maps one onto the other leaves a common region of all 10
     voxels, so its seeds map into R1 and take nothing noticeable."""
-    from solver.coseeding import column_deletion, column_tables, region_seeds
-    from solver.gridops import candidate_transforms
-    from solver.grid import ROTATIONS
+    from dissect.solver.design.coseeding import column_deletion, column_tables, region_seeds
+    from dissect.solver.design.alignments import candidate_transforms
+    from dissect.core.grid import ROTATIONS
     R0 = np.zeros((5, 5, 3), bool)
     R0[0:3, 0, 0:2] = True
     R0[0, 0:3, 0:2] = True          # 5 columns x 2 layers = 10 voxels
@@ -142,8 +142,8 @@ def test_coexpand_stays_inside_the_allowed_region():
     """Co-expansion from a seed in a 6x6x2 slab (identity transform, out
     along +z) grows to its target; restricted to one 3x6 half it stops at
     that half's 36 voxels - the region seeds' guarantee of no deletion."""
-    from solver.coexpanding import Build, coexpand
-    from solver.grid import ROTATIONS
+    from dissect.solver.design.coexpanding import Build, coexpand
+    from dissect.core.grid import ROTATIONS
     R = np.zeros((6, 6, 2), bool)
     R[:, :, :] = True
     T = Transform(ROTATIONS[0].astype(np.int64), np.zeros(3, np.int64))

@@ -4,10 +4,10 @@ import json
 
 import pytest
 
-from solver import puzzle as pz
-from solver import samples
-from solver.blocking import blocking_graphs, free_directions, interlocking_key
-from solver.verify import verify
+from dissect.core import puzzle as pz
+from dissect.core import samples
+from dissect.core.blocking import blocking_graphs, free_directions, interlocking_key
+from dissect.core.verify import verify
 
 
 def test_nested_cups_valid():

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from dissect.errors import InputError
-from solver.voxelize import voxelize_one, voxelize_pair
+from dissect.core.errors import InputError
+from dissect.solver.voxelize import voxelize_one, voxelize_pair
 
 
 @pytest.fixture
@@ -40,7 +40,7 @@ def test_box_exact(meshes):
 
 def test_box_interior_noticeability_zero(meshes):
     m = voxelize_one(meshes["box"], resolution=12)
-    from solver.grid import interior
+    from dissect.core.grid import interior
     inner = interior(m.occupancy)
     assert inner.sum() > 0 and np.all(m.noticeability[inner] == 0)
 

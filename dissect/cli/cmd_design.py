@@ -1,0 +1,71 @@
+"""`dissect design MESH_A MESH_B --pieces M ... -o DIR`: the paper's method end to end."""
+NAME = "design"
+HELP = "design a steady dissection puzzle from two meshes (Tang et al. 2019)"
+DESCRIPTION = (
+    "Design a common set of pieces that assembles into either shape, every form generalized "
+    "interlocking. Writes DIR/puzzle.json (checked by `dissect verify`), DIR/report.json "
+    "(parameters, seconds per phase, piece sizes, holes before/after post-processing, search "
+    "statistics) and DIR/<form>.png, DIR/overview.png. Exit 1 when no puzzle was found in time "
+    "(the deepest partial result goes to DIR/partial/), 2 on bad input.")
+
+
+def add_solver_options(p, pieces_required=True):
+    """Options shared by `design` and `build`."""
+    p.add_argument("--pieces", "-m", type=int, required=pieces_required, metavar="M",
+                   help="number of pieces (>= 2)")
+    p.add_argument("--resolution", "-r", type=int, default=16, metavar="N",
+                   help="voxels along the longest side of the larger model (4..64)")
+    p.add_argument("--up-a", default="z", metavar="AXIS", help="up axis of MESH_A (x, y, z, -x, -y, -z)")
+    p.add_argument("--up-b", default="z", metavar="AXIS", help="up axis of MESH_B")
+    p.add_argument("--seed", type=int, default=0, help="random seed; the same seed gives the same puzzle")
+    p.add_argument("--time-limit", type=float, default=600.0, metavar="SEC",
+                   help="seconds for the search before giving up (exit 1)")
+    p.add_argument("--voxel-size", type=float, default=8.0, metavar="MM",
+                   help="voxel edge in mm written to puzzle.json (fab's default size)")
+    p.add_argument("--model", choices=("formal", "exact"), default=None,
+                   help="stabilization model: the paper's formal model, or the exact minimal fix "
+                        "(default: see docs/solver.md)")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def configure(p):
+    p.add_argument("mesh_a", metavar="MESH_A", help="first model (OBJ, STL, PLY, OFF, GLB)")
+    p.add_argument("mesh_b", metavar="MESH_B", help="second model")
+    add_solver_options(p)
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
+
+
+def params_from_args(args):
+    from dissect.solver.design.params import Params
+    kw = dict(pieces=args.pieces, seed=args.seed, time_limit=args.time_limit)
+    if args.model:
+        kw["model"] = args.model
+    return Params.default(**kw)
+
+
+def run(args) -> int:
+    from dissect.core.errors import InputError, RunFailure
+    from dissect.core.io import check_output_dir
+
+    from dissect.solver.design.run import run_design
+
+    if args.time_limit <= 0:
+        raise InputError(f"--time-limit {args.time_limit}: must be positive")
+    if not (args.voxel_size > 0):
+        raise InputError(f"--voxel-size {args.voxel_size}: must be positive")
+    out = check_output_dir(args.output)
+    res = run_design(args.mesh_a, args.mesh_b, params_from_args(args), args.resolution, args.up_a,
+                     args.up_b, args.voxel_size, out, quiet=args.quiet)
+    if res.puzzle is None:
+        raise RunFailure(f"no puzzle: {res.failure}; the deepest partial result is in {out}/partial/ "
+                         "(try another --seed, more --pieces, a higher --resolution or a longer --time-limit)")
+    if not args.quiet:
+        s = res.report
+        print(f"designed {len(res.puzzle.pieces)} pieces in {s['seconds']['construction'] + s['seconds']['postprocess']:.1f} s "
+              f"(construction {s['seconds']['construction']:.1f} s, post-processing {s['seconds']['postprocess']:.1f} s)")
+        for f in s["appearance"]:
+            a, b = f["before_postprocess"], f["after_postprocess"]
+            print(f"  {f['form']}: deleted boundary voxels {a['deleted_boundary']} -> {b['deleted_boundary']} "
+                  f"of {b['boundary_voxels']} ({100 * b['deleted_boundary'] / max(1, b['boundary_voxels']):.1f} %)")
+        print(f"wrote {out}/puzzle.json")
+    return 0

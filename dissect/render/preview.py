@@ -1,0 +1,44 @@
+"""Preview pictures of designed puzzles (PNG): each form with its pieces
+coloured, and every piece alone on a grid. Voxel units, +z up."""
+from __future__ import annotations
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from .draw import Camera, piece_color, text_font, render, side_by_side
+
+
+def form_image(labels: np.ndarray, size=(520, 440), camera: Camera | None = None,
+               grey_label: int | None = None) -> Image.Image:
+    colors = {int(v): piece_color(int(v)) for v in np.unique(labels) if v > 0}
+    if grey_label is not None and grey_label in colors:
+        colors[grey_label] = (175, 175, 175)
+    return render(labels, colors, camera or Camera(), size)
+
+
+def pieces_image(puzzle, cell=(170, 150), columns: int = 6) -> Image.Image:
+    """Every piece alone (in its form-0 orientation), labelled with its id."""
+    n = len(puzzle.pieces)
+    rows = (n + columns - 1) // columns
+    out = Image.new("RGB", (cell[0] * columns, cell[1] * rows), "white")
+    draw = ImageDraw.Draw(out)
+    font = text_font(14)
+    span = max(int(p.voxels.max()) + 1 for p in puzzle.pieces)
+    for i, p in enumerate(puzzle.pieces):
+        g = np.zeros((span, span, span), np.int32)
+        g[tuple(p.voxels.T)] = p.id
+        img = render(g, {p.id: piece_color(p.id)}, Camera(), cell, bounds=((0, 0, 0), (span,) * 3))
+        x, y = (i % columns) * cell[0], (i // columns) * cell[1]
+        out.paste(img, (x, y))
+        draw.text((x + 6, y + 4), f"{p.id}  ({p.size})", fill=(30, 30, 30), font=font)
+    return out
+
+
+def puzzle_overview(puzzle) -> Image.Image:
+    forms = [form_image(f.labels) for f in puzzle.forms]
+    top = side_by_side(forms, [f.name for f in puzzle.forms])
+    pieces = pieces_image(puzzle, columns=max(3, top.width // 170))
+    out = Image.new("RGB", (max(top.width, pieces.width), top.height + pieces.height), "white")
+    out.paste(top, (0, 0))
+    out.paste(pieces, (0, top.height))
+    return out

@@ -1,0 +1,16 @@
+"""The two-shape designer of Tang et al. 2019 (sections 4-5), one module per section of the paper.
+
+  params       the parameters of each step (frozen dataclasses; `Params.default()` is `dissect design`)
+  metrics      5.1 compatibility, compactness, accessibility, noticeability
+  coseeding    5.2 seed pairs, extraction directions, piece transform
+  coexpanding  5.2 growing a piece in both models at once
+  cocleaning   5.2 absorbing fragments left in the remaining volume
+  formal_model 4.3 the three requirements of generalized interlocking
+  stabilize    5.3 co-blocking structures for missing blocking directions
+  search       5.4 construction tree with backtracking
+  endgame      5.4 (our extension) the last pieces as one SAT formula
+  postprocess  5.5 adding deleted boundary voxels back
+and the plumbing: state (the construction state), alignments (FFT overlap
+of two volumes), designer (`design_models`: voxel models -> puzzle), run
+(`run_design`: meshes -> files).
+"""
