@@ -48,14 +48,14 @@ def run_one(name: str, seed: int, time_limit: float) -> dict:
     from dissect.solver.voxelize import voxelize_pair
 
     a_file, up_a, b_file, up_b, res, m, _, _ = PAIRS[name]
-    a, b, _ = voxelize_pair(MESHES / a_file, MESHES / b_file, res, up_a, up_b)
+    a, b, _ = voxelize_pair(MESHES / a_file, MESHES / b_file, res, up_a=up_a, up_b=up_b)
     best = {"depth": 0}
 
     def progress(depth, stats):
         best["depth"] = max(best["depth"], depth)
 
     t = time.perf_counter()
-    r = design_models(a, b, Params.default(pieces=m, seed=seed, time_limit=time_limit), progress=progress)
+    r = design_models(a, b, Params.default(pieces=m, seed=seed, time_limit_s=time_limit), progress=progress)
     row = {"pair": name, "seed": seed, "seconds": round(time.perf_counter() - t, 1),
            "dims": [list(a.occupancy.shape), list(b.occupancy.shape)], "voxels": [a.voxels, b.voxels],
            "valid": r.puzzle is not None, "deepest": best["depth"], "pieces": m,

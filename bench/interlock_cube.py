@@ -40,7 +40,7 @@ DESIA = {7: "0.3 s", 8: "12 s", 9: "1.13 h"}
 
 
 def run_one(shape, m: int, model: str, method: str, seed: int, limit: float) -> dict:
-    req = Request(m, True, model, method, seed, limit)
+    req = Request(m, equal=True, model=model, method=method, seed=seed, time_limit_s=limit)
     t = time.perf_counter()
     res = interlock(shape.occupancy, req)
     sec = time.perf_counter() - t

@@ -20,6 +20,7 @@ import numpy as np
 from dissect.core import samples
 from dissect.core.puzzle import load
 from dissect.core.verify import verify
+from dissect.sim.model import SimParams
 from dissect.sim.runner import simulate
 
 
@@ -57,7 +58,7 @@ def main():
     nvox = int((puz.form(form).labels > 0).sum())
     load0 = os.getloadavg()[0]
     t0, w0 = time.process_time(), time.perf_counter()
-    rep = simulate(puz, forms=[form], drops=a.drops)
+    rep = simulate(puz, params=SimParams(drops=a.drops), forms=[form])
     cpu, wall = time.process_time() - t0, time.perf_counter() - w0
     load1 = os.getloadavg()[0]
     f = rep["forms"][0]

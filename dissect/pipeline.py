@@ -16,6 +16,7 @@ from pathlib import Path
 
 from dissect.core.errors import DissectError
 from dissect.core.progress import Progress
+from dissect.solver.design.params import Params
 
 STAGES = ("design", "verify", "fab", "sim", "manual")
 
@@ -27,6 +28,22 @@ class StageFailure(DissectError):
         super().__init__(f"{stage}: {message}")
         self.exit_code = exit_code
         self.stage = stage
+
+
+@dataclass(frozen=True)
+class BuildParams:
+    """What `build` makes: the design's parameters and inputs (section 3's
+    resolution and up axes), and the print job's (printer profile, voxel
+    edge, clearance; None: the profile's), and whether the manual animates
+    the reconfiguration."""
+    design: Params
+    printer: str
+    resolution: int = 16
+    up_a: str = "z"
+    up_b: str = "z"
+    voxel_size_mm: float = 8.0
+    clearance_mm: float | None = None
+    gif: bool = False
 
 
 @dataclass
@@ -61,19 +78,20 @@ def _drop_downstream(out: Path) -> None:
         remove_path(out / name)
 
 
-def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer: str,
-          out_dir, voxel_size_mm: float = 8.0, clearance_mm: float | None = None,
-          quiet: bool = False, gif: bool = False) -> BuildResult:
+def build(mesh_a, mesh_b, params: BuildParams, out_dir, *, quiet: bool = False) -> BuildResult:
+    """Run the five stages on two meshes into `out_dir`; raises StageFailure
+    naming the first stage that failed (its outputs, and the earlier ones', stay)."""
+    from dissect.core.io import staged_output, write_json_atomic
+    from dissect.core.verify import verify
     from dissect.fab.pipeline import run_fab
     from dissect.fab.profiles import load as load_printer
-    from .manual import write_manual
+    from dissect.manual import write_manual
     from dissect.sim.runner import simulate
     from dissect.solver.design.run import run_design
-    from dissect.core.verify import verify
-    from dissect.core.io import staged_output, write_json_atomic
 
     out = Path(out_dir)
-    load_printer(printer)          # an unknown printer fails now, not after the design
+    bp, dp = params, params.design
+    load_printer(bp.printer)       # an unknown printer fails now, not after the design
     res = BuildResult()
 
     def timed(stage, fn):
@@ -89,13 +107,14 @@ def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer
 
     before = (out / "puzzle.json").read_bytes() if (out / "puzzle.json").is_file() else None
     bar, cb = _bar("design", quiet)
-    d = timed("design", lambda: run_design(mesh_a, mesh_b, params, resolution, up_a, up_b,
-                                           voxel_size_mm, out, quiet=True, progress=cb))
+    d = timed("design", lambda: run_design(mesh_a, mesh_b, dp, resolution=bp.resolution, up_a=bp.up_a,
+                                           up_b=bp.up_b, voxel_size_mm=bp.voxel_size_mm, out_dir=out,
+                                           quiet=True, progress=cb))
     bar.close()
     res.report = d.report
     if d.puzzle is None:
-        raise StageFailure("design", f"no puzzle ({d.failure}); try more --pieces, a higher "
-                           "--resolution, another --seed or a longer --time-limit "
+        raise StageFailure("design", f"no puzzle ({d.failure}); try more `pieces`, a higher "
+                           "`resolution`, another `seed` or a longer `time_limit_s` "
                            f"(partial result in {out}/partial/)", 1)
     res.puzzle = d.puzzle
     if before is not None and (out / "puzzle.json").read_bytes() != before:
@@ -106,15 +125,15 @@ def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer
         raise StageFailure("verify", "the designed puzzle is invalid: " + rep["reasons"][0], 1)
 
     bar, cb = _bar("fab", quiet)
-    res.manifest = timed("fab", lambda: run_fab(d.puzzle, printer, out / "fab", voxel_size_mm=voxel_size_mm,
-                                                clearance_mm=clearance_mm, progress=cb))
+    res.manifest = timed("fab", lambda: run_fab(d.puzzle, bp.printer, out / "fab", voxel_size_mm=bp.voxel_size_mm,
+                                                clearance_mm=bp.clearance_mm, progress=cb))
     bar.close()
 
     bar, cb = _bar("sim", quiet)
 
     def run_sim():
         with staged_output(out / "sim") as tmp:
-            report = simulate(d.puzzle, seed=params.seed, progress=cb, out_dir=tmp)
+            report = simulate(d.puzzle, seed=dp.seed, progress=cb, out_dir=tmp)
         write_json_atomic(out / "sim.json", report)
         return report
     res.sim = timed("sim", run_sim)
@@ -123,51 +142,10 @@ def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer
         bad = [f for f in res.sim["forms"] if not f["steady"]]
         what = "; ".join(f"{f['name']}: {(f.get('failures') or ['not steady'])[0]}" for f in bad)
         raise StageFailure("sim", f"not steady ({what}); the puzzle is generalized interlocking but the "
-                           "fit may be too loose: see docs/sim.md, or design again with another --seed", 1)
+                           "fit may be too loose: see docs/sim.md, or design again with another `seed`", 1)
 
     bar, cb = _bar("manual", quiet)
     res.manual = timed("manual", lambda: write_manual(d.puzzle, out / "manual", fab_dir=out / "fab",
-                                                      sim_report=res.sim, gif=gif, progress=cb))
+                                                      sim_report=res.sim, gif=bp.gif, progress=cb))
     bar.close()
     return res
-
-
-def summary(res: BuildResult) -> str:
-    """The table `dissect build` prints when it ends."""
-    lines = []
-    p = res.puzzle
-    if p is not None:
-        sizes = [pc.size for pc in p.pieces]
-        lines.append(f"pieces          {len(p.pieces)} (voxels per piece {min(sizes)}..{max(sizes)}, "
-                     f"voxel {p.voxel_size_mm:g} mm)")
-    if res.report and "appearance" in res.report:
-        lines.append("form            deleted boundary voxels   steady  shake  blanket  hard floor")
-        steady = {f["name"]: f for f in (res.sim or {}).get("forms", [])}
-
-        def passed(tests, prefix):
-            sel = [t for t in tests if t["test"].startswith(prefix)]
-            return f"{sum(t['pass'] for t in sel)}/{len(sel)}" if sel else "-"
-
-        for a in res.report["appearance"]:
-            af = a["after_postprocess"]
-            pct = 100 * af["deleted_boundary"] / max(1, af["boundary_voxels"])
-            s = steady.get(a["form"])
-            st = "-"
-            if s:
-                st = (f"{'yes' if s['steady'] else 'NO':6s}  {passed(s['tests'], 'shake'):5s}  "
-                      f"{passed(s['tests'], 'drop-soft'):7s}  {passed(s['tests'], 'drop-hard')}")
-            lines.append(f"{a['form']:15s} {af['deleted_boundary']:4d} of {af['boundary_voxels']:<5d} "
-                         f"({pct:4.1f} %)      {st}")
-        if res.sim and not res.sim.get("strict"):
-            lines.append("                (steady = every shake and blanket drop; hard-floor drops are "
-                         "reported; `dissect sim --strict` requires them: docs/sim.md)")
-    if res.manifest:
-        plates = res.manifest.get("plates", [])
-        lines.append(f"plates          {len(plates)} for {res.manifest.get('printer_name', res.manifest.get('printer'))}")
-        for pl in plates:
-            t = pl.get("print_time") or "no slicer"
-            g = pl.get("filament_g")
-            lines.append(f"  plate {pl['index']}: pieces {pl['pieces']}, print time {t}"
-                         + (f", filament {g:.1f} g" if g is not None else ""))
-    lines.append("seconds         " + "  ".join(f"{k} {v:.1f}" for k, v in res.seconds.items()))
-    return "\n".join(lines)

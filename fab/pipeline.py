@@ -124,23 +124,23 @@ def validate(puzzle, printer_name, out_dir, voxel_size_mm, clearance_mm, slicer_
     """Every input check that needs no geometry; returns (puzzle, printer, s, c, user_ini)."""
     puzzle = _load_puzzle(puzzle)
     printer = profiles.load(printer_name)
-    s = puzzle.voxel_size_mm if voxel_size_mm is None else _check_number(voxel_size_mm, "--voxel-size")
+    s = puzzle.voxel_size_mm if voxel_size_mm is None else _check_number(voxel_size_mm, "`voxel_size_mm`")
     if not 0 < s <= MAX_VOXEL_SIZE_MM:
-        raise InputError(f"--voxel-size must be > 0 and <= {MAX_VOXEL_SIZE_MM:g} mm, got {s:g}")
-    c = printer.default_clearance_mm if clearance_mm is None else _check_number(clearance_mm, "--clearance")
+        raise InputError(f"`voxel_size_mm` must be > 0 and <= {MAX_VOXEL_SIZE_MM:g} mm, got {s:g}")
+    c = printer.default_clearance_mm if clearance_mm is None else _check_number(clearance_mm, "`clearance_mm`")
     if c < 0:
-        raise InputError(f"--clearance must be >= 0 mm, got {c:g}")
+        raise InputError(f"`clearance_mm` must be >= 0 mm, got {c:g}")
     if c >= s / 2:
-        raise InputError(f"--clearance {c:g} mm is absurd for {s:g} mm voxels: it must be below "
+        raise InputError(f"`clearance_mm` {c:g} mm is absurd for {s:g} mm voxels: it must be below "
                          f"half a voxel ({s / 2:g} mm)")
-    depth = _check_number(label_depth_mm, "--label-depth")
+    depth = _check_number(label_depth_mm, "`label_depth_mm`")
     if not 0 < depth < s / 2:
-        raise InputError(f"--label-depth must be > 0 and below half a voxel ({s / 2:g} mm), got {depth:g}")
+        raise InputError(f"`label_depth_mm` must be > 0 and below half a voxel ({s / 2:g} mm), got {depth:g}")
     user_ini = None
     if slicer_config is not None:
         if not printer.sliceable:
             raise InputError(f"{printer.key} is a {printer.technology} printer: PrusaSlicer G-code "
-                             "(--slicer-config) is for filament printers")
+                             "(`slicer_config`) is for filament printers")
         user_ini = slicer.read_user_ini(slicer_config)
     check_output_dir(out_dir)
     return puzzle, printer, float(s), float(c), user_ini
@@ -184,7 +184,7 @@ def _plan_pieces(puzzle, printer, s, c, labels, depth, step) -> list[PieceJob]:
             f"{Z:g} mm, {printer.bed_margin_mm:g} mm edge margin)"
             + (f" (nor do pieces {names})" if len(misfits) > 2 else
                f" (nor does piece {names})" if len(misfits) == 2 else "")
-            + (f"; --voxel-size {best:g} or less fits every piece" if best > 2 * c
+            + (f"; `voxel_size_mm` {best:g} or less fits every piece" if best > 2 * c
                else "; no voxel size fits"))
     return jobs
 
@@ -214,7 +214,7 @@ def _gap_check(puzzle, jobs, s, c) -> dict:
     return out
 
 
-def run_fab(puzzle, printer_name: str, out_dir, voxel_size_mm: float | None = None,
+def run_fab(puzzle, printer_name: str, out_dir, *, voxel_size_mm: float | None = None,
             clearance_mm: float | None = None, labels: bool = True, slicer_config=None,
             progress=None, label_depth_mm: float = DEFAULT_DEPTH_MM, gcode: bool = True) -> dict:
     """Fabricate `puzzle` (a solver.puzzle.Puzzle or a path) for the printer

@@ -119,10 +119,10 @@ def read_fab(fab_dir) -> FabInfo:
     """Read FAB_DIR/manifest.json (InputError if the directory or file is missing)."""
     d = Path(fab_dir)
     if not d.exists():
-        raise InputError(f"--fab {d}: no such directory")
+        raise InputError(f"`fab_dir` {d}: no such directory")
     path = d / "manifest.json" if d.is_dir() else d
     if d.is_dir() and not path.exists():
-        raise InputError(f"--fab {d} has no manifest.json (run `dissect fab` first)")
+        raise InputError(f"`fab_dir` {d} has no manifest.json (run `dissect fab` first)")
     m = _read_json_object(path, "fab manifest")
     pieces = {}
     for p in _list(m.get("pieces")):

@@ -37,7 +37,7 @@ def check_request(puzzle, forms, tests, params: SimParams) -> tuple[list[int], t
     tests = tuple(tests)
     bad = [t for t in tests if t not in TEST_FAMILIES]
     if bad or not tests:
-        raise InputError(f"--tests must name some of {','.join(TEST_FAMILIES)}, got {','.join(tests) or 'nothing'}")
+        raise InputError(f"`tests` must name some of {','.join(TEST_FAMILIES)}, got {','.join(tests) or 'nothing'}")
     p = params
     checks = [
         (p.friction >= 0 and p.friction <= 2, f"friction must be between 0 and 2, got {p.friction}"),
@@ -82,24 +82,22 @@ def failure_line(rec: dict) -> str:
             f"{worst['rotation_deg']:.1f} deg){why}")
 
 
-def simulate(puzzle, forms=None, tests=("shake", "drop"), friction=None, drop_height_m=0.8, drops=8,
-             voxel_size_mm=None, seed=0, progress=None, out_dir=None, *,
-             params: SimParams | None = None, strict: bool = False, render: bool = True) -> dict:
-    """Run the tests on the chosen forms of `puzzle` (a solver.puzzle.Puzzle)
+def simulate(puzzle, *, params: SimParams | None = None, forms=None, tests=("shake", "drop"),
+             voxel_size_mm=None, seed=0, strict: bool = False, progress=None, out_dir=None,
+             render: bool = True) -> dict:
+    """Run the tests on the chosen forms of `puzzle` (a dissect.core.puzzle.Puzzle)
     and return the report (a dict, see docs/architecture.md "sim output").
 
-    forms: None/"all", a form name or a list of names. tests: families
-    "shake" (held by the largest piece and on a table, along x, y, z) and
-    "drop" (onto a soft and a hard floor, `drops` orientations from `seed`).
-    friction: PLA-on-PLA coefficient (None: the default 0.25). voxel_size_mm
-    overrides the puzzle's. `params` sets everything else (SimParams; its
-    friction, drop height and drop count are replaced by the arguments).
+    params: the model and the tests (SimParams: friction, fit pressure, drop
+    height, number of drops, ...; None: the defaults). forms: None/"all", a
+    form name or a list of names. tests: families "shake" (held by the
+    largest piece and on a table, along x, y, z) and "drop" (onto a soft and
+    a hard floor, `params.drops` orientations from `seed`). voxel_size_mm
+    overrides the puzzle's. strict: hard-floor drops count toward steady.
     progress(done, total, note) is called after each test. out_dir: also
     write sim.json and pictures of the worst test there (the caller stages
-    the directory; see sim/cmd_sim.py)."""
-    base = params or SimParams()
-    params = base.but(friction=base.friction if friction is None else float(friction),
-                      drop_height_m=float(drop_height_m), drops=int(drops))
+    the directory)."""
+    params = params or SimParams()
     if voxel_size_mm is not None and not (float(voxel_size_mm) > 0):
         raise InputError(f"voxel size must be a positive number of mm, got {voxel_size_mm}")
     idx, tests = check_request(puzzle, forms, tests, params)

@@ -54,10 +54,11 @@ UP_AXES = {
 UP_AXES.update({"+" + k: v for k, v in list(UP_AXES.items()) if not k.startswith("-")})
 
 
-def up_rotation(axis: str) -> np.ndarray:
+def up_rotation(axis: str, param: str = "up") -> np.ndarray:
+    """The rotation taking mesh axis `axis` to +z; InputError naming `param` otherwise."""
     key = str(axis).strip().lower()
     if key not in UP_AXES:
-        raise InputError(f"--up {axis!r} is not an axis; use one of x, y, z, -x, -y, -z")
+        raise InputError(f"`{param}` {axis!r} is not an axis; use one of x, y, z, -x, -y, -z")
     return UP_AXES[key].astype(float)
 
 
@@ -99,9 +100,10 @@ class VoxelModel:
 
 # ------------------------------------------------------------------ loading
 
-def load_mesh(path, up: str = "z"):
+def load_mesh(path, up: str = "z", *, up_param: str = "up"):
     """Load a mesh file with trimesh (scenes are merged), repair what trimesh
-    can and rotate so that `up` becomes +z. Returns (Trimesh, MeshInfo)."""
+    can and rotate so that `up` becomes +z (errors name it `up_param`).
+    Returns (Trimesh, MeshInfo)."""
     import trimesh
 
     path = Path(path)
@@ -114,7 +116,7 @@ def load_mesh(path, up: str = "z"):
     if path.suffix.lower() not in MESH_SUFFIXES:
         raise InputError(f"{path}: unsupported mesh format {path.suffix!r}; use one of "
                          + ", ".join(s[1:].upper() for s in MESH_SUFFIXES))
-    rot = up_rotation(up)
+    rot = up_rotation(up, up_param)
     try:
         with _warnings.catch_warnings():
             _warnings.simplefilter("ignore")
@@ -258,7 +260,7 @@ def voxelize_one(path, resolution: int, up: str = "z", name: str | None = None) 
 
 def check_resolution(resolution: int) -> None:
     if not isinstance(resolution, int) or not (MIN_RES <= resolution <= MAX_RES):
-        raise InputError(f"--resolution {resolution} is outside {MIN_RES}..{MAX_RES} voxels")
+        raise InputError(f"`resolution` {resolution} is outside {MIN_RES}..{MAX_RES} voxels")
 
 
 def _check_volume(info: MeshInfo, vol: float, mesh) -> None:
@@ -270,20 +272,20 @@ def _check_volume(info: MeshInfo, vol: float, mesh) -> None:
 def _check_inside(info: MeshInfo, occ: np.ndarray, amb: float) -> None:
     if not occ.any():
         raise InputError(f"{info.path}: no voxel centre lies inside the mesh at this resolution "
-                         "(it is too thin, or its surface is open); raise --resolution or close the mesh")
+                         "(it is too thin, or its surface is open); raise `resolution` or close the mesh")
     if not info.watertight and amb > MAX_AMBIGUOUS:
         raise InputError(f"{info.path}: cannot determine the inside of the mesh ({100 * amb:.0f}% of "
                          "the voxels near it are ambiguous); it is an open surface, close its holes")
 
 
-def voxelize_pair(path_a, path_b, resolution: int, up_a: str = "z", up_b: str = "z",
+def voxelize_pair(path_a, path_b, resolution: int, *, up_a: str = "z", up_b: str = "z",
                   names: tuple[str, str] | None = None) -> tuple[VoxelModel, VoxelModel, dict]:
     """Two meshes at one pitch with (nearly) equal voxel counts (section 3).
 
     Returns the two models and a dict of parameters (pitch, scales, counts)."""
     check_resolution(resolution)
-    mesh_a, info_a = load_mesh(path_a, up_a)
-    mesh_b, info_b = load_mesh(path_b, up_b)
+    mesh_a, info_a = load_mesh(path_a, up_a, up_param="up_a")
+    mesh_b, info_b = load_mesh(path_b, up_b, up_param="up_b")
     na, nb = names or form_names(path_a, path_b)
     oa, ob = InsideOracle(mesh_a), InsideOracle(mesh_b)
     va, vb = _volume(mesh_a, oa), _volume(mesh_b, ob)
@@ -309,7 +311,7 @@ def voxelize_pair(path_a, path_b, resolution: int, up_a: str = "z", up_b: str = 
     diff = abs(cnt - target) / max(target, 1)
     if diff > 0.05:
         raise InputError(f"the voxel counts of {na} ({target}) and {nb} ({cnt}) differ by "
-                         f"{100 * diff:.1f}% at resolution {resolution}; raise --resolution")
+                         f"{100 * diff:.1f}% at resolution {resolution}; raise `resolution`")
     ma = _model(na, info_a, oa, pitch / t, up_a, occ_a, org_a)
     mb = _model(nb, info_b, ob, pitch / s, up_b, occ_b, org_b)
     params = {"resolution": resolution, "pitch": pitch, "scale_a": t, "scale_b": s, "volume_scale_b": s0,

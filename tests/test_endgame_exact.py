@@ -42,20 +42,6 @@ def test_candidate_transforms_finds_the_identity_first():
     assert candidate_transforms(L, np.zeros_like(L), lo=1) == []
 
 
-def test_exact_end_game_gives_a_valid_puzzle():
-    """First piece by the tree, the other three by the formula (exact_first):
-    the result passes the module's own check and `dissect verify`."""
-    a, b = model("lblock", lblock()), model("box", box())
-    params = Params.default(pieces=4, seed=1, time_limit=120, exact_first=True)
-    r = design_models(a, b, params)
-    assert r.puzzle is not None, r.failure
-    assert r.report["search"]["exact_end_attempts"] >= 1
-    assert r.state.n == 4
-    assert check_state(r.state, 1) == ""
-    rep = verify(r.puzzle)
-    assert rep["valid"], rep["reasons"]
-
-
 def _inputs():
     return make_inputs(lblock(), box(), *(model("x", o).noticeability for o in (lblock(), box())), 4)
 
@@ -63,7 +49,7 @@ def _inputs():
 @pytest.fixture(scope="module")
 def from_root():
     inp = _inputs()
-    return inp, finish(initial_state(inp), 4, 14, 33, inp.notice, 10 ** 4, 50000, 0, float("inf"))
+    return inp, finish(initial_state(inp), 4, lo=14, hi=33, notice=inp.notice, budget=10 ** 4, max_conflicts=50000, improve_conflicts=0, deadline=float("inf"))
 
 
 def test_whole_dissection_from_the_root(from_root):
@@ -75,7 +61,7 @@ def test_whole_dissection_from_the_root(from_root):
     assert check_state(r.state, 0) == ""
     for k in (0, 1):
         assert set(np.unique(r.state.lab[k][inp.occ[k]])) <= {DELETED, 1, 2, 3, 4}
-    again = finish(initial_state(inp), 4, 14, 33, inp.notice, 10 ** 4, 50000, 0, float("inf"))
+    again = finish(initial_state(inp), 4, lo=14, hi=33, notice=inp.notice, budget=10 ** 4, max_conflicts=50000, improve_conflicts=0, deadline=float("inf"))
     assert [g.tobytes() for g in again.state.lab] == [g.tobytes() for g in r.state.lab]
 
 
@@ -85,9 +71,9 @@ def test_impossible_requests_are_reported():
     are refused before a formula is built."""
     bar = np.ones((1, 1, 6), bool)
     inp = make_inputs(bar, bar, *(model("x", o).noticeability for o in (bar, bar)), 2)
-    r = finish(initial_state(inp), 2, 2, 4, inp.notice, 10 ** 4, 50000, 0, float("inf"))
+    r = finish(initial_state(inp), 2, lo=2, hi=4, notice=inp.notice, budget=10 ** 4, max_conflicts=50000, improve_conflicts=0, deadline=float("inf"))
     assert r.state is None and r.why == "no puzzle with these alignments"
-    r = finish(initial_state(inp), 2, 7, 8, inp.notice, 10 ** 4, 50000, 0, float("inf"))
+    r = finish(initial_state(inp), 2, lo=7, hi=8, notice=inp.notice, budget=10 ** 4, max_conflicts=50000, improve_conflicts=0, deadline=float("inf"))
     assert r.state is None and "no alignment" in r.why
 
 
@@ -101,16 +87,16 @@ def test_check_state_catches_a_broken_piece(from_root):
 def test_deadline_is_honoured():
     inp = _inputs()
     with pytest.raises(EndTimeLimit):
-        finish(initial_state(inp), 4, 14, 33, inp.notice, 10 ** 4, 50000, 0, 0.0)
+        finish(initial_state(inp), 4, lo=14, hi=33, notice=inp.notice, budget=10 ** 4, max_conflicts=50000, improve_conflicts=0, deadline=0.0)
 
 
 def test_search_falls_back_to_the_exact_end_game():
-    """exact_first off: the formula runs only at nodes whose subtree failed.
+    """The formula runs only at nodes whose subtree failed.
     Here the tree's own last pieces can never pass (no deletion allowed for
     them, no two-piece end game), so every finished puzzle is the formula's."""
     inp = _inputs()
     stats = Stats()
-    params = Params.default(pieces=4, seed=0, time_limit=120, endgame=False, last_notice=0.0)
+    params = Params.default(pieces=4, seed=0, time_limit_s=120).but(endgame=False, last_notice_m=0.0)
     st = search(inp, initial_state(inp), params, stats)
     assert st.n == 4
     assert stats.exact_end_attempts >= 1

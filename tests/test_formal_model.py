@@ -2,7 +2,7 @@
 requirement violating only that requirement. G[d, a, b]: b blocks a along d."""
 import numpy as np
 
-from dissect.solver.design.formal_model import ALL, exact_option, options, requirement1, requirement2, requirement3
+from dissect.solver.design.formal_model import ALL, options, requirement1, requirement2, requirement3
 from dissect.core.grid import DIR_INDEX
 
 X, MX, Y, MY, Z, MZ = (DIR_INDEX[n] for n in ("+x", "-x", "+y", "-y", "+z", "-z"))
@@ -77,21 +77,3 @@ def test_all_met_and_r_only():
         block(G, 1, 2, d)          # R blocks P_1 in all five directions but +x
     opts = options(G, 1, {1: X}, 2)
     assert opts[0].partner == 0 and opts[0].missing == frozenset()
-
-
-def test_exact_option_finds_smallest_fix():
-    from dissect.core.blocking import gi_fast
-    # [P_1, R] was interlocking: R holds P_1 in all directions but +x. P_2 is
-    # then taken from R right in front of P_1 (P_1 | P_2 along x), leaving +x.
-    G = graph(3)
-    for d in (MX, Y, MY, Z, MZ):
-        block(G, 1, 3, d)
-    block(G, 1, 2, X)              # P_2 now blocks P_1 along +x
-    assert not gi_fast(G, [1, 2, 3])
-    opt = exact_option(G, 2, X, 3)
-    # P_2 alone may move along one direction only: R must hold it along the
-    # other four (its -x side is P_1); nothing smaller works
-    assert opt.missing == frozenset({Y, MY, Z, MZ})
-    for d in opt.missing:
-        block(G, 2, 3, d)
-    assert gi_fast(G, [1, 2, 3])

@@ -72,7 +72,7 @@ def cube(n=4):
 
 def solved(m, model="generalized", equal=True, method="exact", seed=0, shape="cube:4"):
     sh = primitive(shape)
-    res = interlock(sh.occupancy, Request(m, equal, model, method, seed, 60.0))
+    res = interlock(sh.occupancy, Request(m, equal=equal, model=model, method=method, seed=seed, time_limit_s=60.0))
     assert res.labels is not None, res.report
     return sh, res, to_puzzle(sh, res.labels, res.directions, 8.0, {"seed": seed})
 
@@ -198,15 +198,15 @@ def test_tree_method_on_one_shape():
 def test_exact_proves_infeasible():
     """Two pieces cannot interlock in a 2x2x2 cube: the exact search proves
     it, for equal sizes and then (without --equal) for the whole size band."""
-    res = interlock(cube(2), Request(2, True, "generalized", "exact", 0, 30.0))
+    res = interlock(cube(2), Request(2, equal=True, model="generalized", method="exact", seed=0, time_limit_s=30.0))
     assert res.labels is None and res.failure == "infeasible"
-    res = interlock(cube(2), Request(2, False, "generalized", "exact", 0, 30.0))
+    res = interlock(cube(2), Request(2, equal=False, model="generalized", method="exact", seed=0, time_limit_s=30.0))
     assert res.labels is None and res.failure == "infeasible"
     assert res.report["equal_first"]["infeasible"] and res.report["stage"] == "whole size band"
 
 
 def test_exact_without_equal_tries_equal_sizes_first():
-    res = interlock(cube(4), Request(5, False, "generalized", "auto", 0, 60.0))
+    res = interlock(cube(4), Request(5, equal=False, model="generalized", method="auto", seed=0, time_limit_s=60.0))
     assert res.method == "exact" and res.report["stage"] == "equal sizes first"
     sizes = np.bincount(res.labels.ravel())[1:]
     assert sizes.max() - sizes.min() <= 1
@@ -293,7 +293,7 @@ def test_mesh_shape(tmp_path):
     trimesh.creation.box(extents=(3.0, 3.0, 4.0)).export(path)
     sh = load_shape(str(path), resolution=4, up="x")   # the long side becomes horizontal
     assert sorted(sh.occupancy.shape) == [3, 3, 4] and sh.occupancy.shape[2] == 3 and sh.name == "bar"
-    res = interlock(sh.occupancy, Request(3, True, "generalized", "auto", 0, 60.0))
+    res = interlock(sh.occupancy, Request(3, equal=True, model="generalized", method="auto", seed=0, time_limit_s=60.0))
     assert res.labels is not None
     p = to_puzzle(sh, res.labels, res.directions, 8.0, {})
     assert verify(p)["valid"] and p.forms[0].source["mesh"] == "bar.stl"

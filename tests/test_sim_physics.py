@@ -36,7 +36,7 @@ def corner_cups():
 
 @pytest.fixture(scope="module")
 def cups_report():
-    return simulate(samples.nested_cups(), drops=3, params=FAST, seed=0)
+    return simulate(samples.nested_cups(), params=FAST.but(drops=3), seed=0)
 
 
 def test_nested_cups_are_steady(cups_report):
@@ -64,7 +64,7 @@ def test_a_designed_puzzle_is_steady():
     from dissect.core.puzzle import load
     puz = load(Path(__file__).parent / "data" / "designed_cube5_10mm.json")
     assert all(f["generalized_interlocking"] for f in verify(puz)["forms"])
-    rep = simulate(puz, forms=["cubeA_2"], drops=5, params=FAST, seed=0)
+    rep = simulate(puz, forms=["cubeA_2"], params=FAST.but(drops=5), seed=0)
     assert rep["steady"], [f["failures"] for f in rep["forms"]]
     f = rep["forms"][0]
     soft = [t for t in f["tests"] if not t["test"].startswith("drop-hard")]
@@ -80,7 +80,7 @@ def test_controls_are_not_steady():
     assert ["+x", "+y"] in [v["directions"] for v in fr["gi_violations"]]
     assert [1, 2] in [s for v in fr["gi_violations"] for s in v["free_subsets"]]
     for name, puz in cases.items():
-        rep = simulate(puz, drops=1, params=FAST)
+        rep = simulate(puz, params=FAST.but(drops=1))
         f = rep["forms"][0]
         assert not rep["steady"], name
         held = {t["test"]: t for t in f["tests"]}
@@ -93,7 +93,7 @@ def test_controls_are_not_steady():
 
 
 def test_friction_zero_lets_the_free_pair_slide_out(cups_report):
-    rep = simulate(samples.nested_cups(), friction=0.0, drops=3, params=FAST)
+    rep = simulate(samples.nested_cups(), params=FAST.but(friction=0.0, drops=3))
     assert not rep["steady"]
     a = {t["test"]: t for t in rep["forms"][0]["tests"]}
     # cups_a: {1, 2} is free along +x: shaking along x in the hand throws it out, along y and z not
@@ -148,7 +148,7 @@ def test_fit_holds_a_peg_up_to_mu_times_pressure_times_area():
 
 def test_same_seed_same_report_other_seed_other_orientations():
     puz = samples.nested_cups()
-    kw = dict(forms=["cups_a"], tests=("drop",), drops=2, params=FAST)
+    kw = dict(forms=["cups_a"], tests=("drop",), params=FAST.but(drops=2))
     a = jsonfmt.dumps(simulate(puz, seed=5, **kw))
     assert a == jsonfmt.dumps(simulate(puz, seed=5, **kw))
     other = simulate(puz, seed=6, **kw)["forms"][0]["tests"][0]["orientation"]
@@ -158,8 +158,8 @@ def test_same_seed_same_report_other_seed_other_orientations():
 def test_verdicts_do_not_change_when_the_time_step_is_halved():
     cases = [samples.nested_cups(forms=1), samples.make_puzzle(samples.slabs_grid(3), name="slabs")]
     for puz in cases:
-        full = simulate(puz, drops=2, params=FAST)
-        half = simulate(puz, drops=2, params=FAST.but(time_step_s=FAST.time_step_s / 2))
+        full = simulate(puz, params=FAST.but(drops=2))
+        half = simulate(puz, params=FAST.but(drops=2, time_step_s=FAST.time_step_s / 2))
         assert _passes(full) == _passes(half), puz.forms[0].name
 
 

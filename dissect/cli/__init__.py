@@ -1,15 +1,22 @@
-"""The `dissect` command: one entry point, one subcommand per stage.
+"""The `dissect` command: one entry point, one subcommand per stage (the top layer; nothing imports it).
 
-Each subcommand lives in the package that implements it, in a module that
-defines NAME, HELP, `configure(parser)` and `run(args) -> int`. Those modules
+Each subcommand is a module here, `cmd_<name>`, that defines NAME, HELP,
+`configure(parser)` and `run(args) -> int`, and optionally FLAGS (library
+parameter -> option, for parameters no option's `dest` names). Those modules
 import only the standard library at import time, so `dissect --help` stays
 fast; the heavy libraries load inside `run`.
+
+This layer is the only one that knows option names. The library names its
+parameters in backticks in error messages (`time_limit_s`); `speak_flags`
+turns each into the option that sets it (--time-limit), found from the
+parser: an option's `dest` is the library parameter it sets.
 
 Exit statuses: 0 success, 1 the run failed or the result is invalid,
 2 bad input (one line on stderr naming the problem).
 """
 import argparse
 import importlib
+import re
 import sys
 
 from dissect import __version__
@@ -74,8 +81,20 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(mod.NAME, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP),
                            formatter_class=HelpFormatter)
         mod.configure(p)
-        p.set_defaults(_run=mod.run)
+        p.set_defaults(_run=mod.run, _flags=dict(option_names(p), **getattr(mod, "FLAGS", {})))
     return parser
+
+
+def option_names(parser: argparse.ArgumentParser) -> dict[str, str]:
+    """{dest: its longest option string} for every option of `parser`."""
+    return {a.dest: max(a.option_strings, key=len) for a in parser._actions
+            if a.option_strings and a.dest != "help"}
+
+
+def speak_flags(message: str, flags: dict[str, str]) -> str:
+    """A library message with each `parameter` replaced by its option in
+    `flags`; parameters without an option keep their backticked name."""
+    return re.sub(r"`(\w+)`", lambda m: flags.get(m.group(1), m.group(0)), message)
 
 
 def main(argv=None) -> int:
@@ -87,7 +106,7 @@ def main(argv=None) -> int:
     try:
         return int(args._run(args) or 0)
     except DissectError as exc:
-        sys.stderr.write(f"dissect {args.command}: error: {exc}\n")
+        sys.stderr.write(f"dissect {args.command}: error: {speak_flags(str(exc), args._flags)}\n")
         return exc.exit_code
     except KeyboardInterrupt:
         sys.stderr.write(f"dissect {args.command}: interrupted; no partial output was written\n")

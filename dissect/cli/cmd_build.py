@@ -15,7 +15,7 @@ def configure(p):
     add_solver_options(p)
     p.add_argument("--printer", required=True, metavar="NAME",
                    help="printer profile (see `dissect printers`)")
-    p.add_argument("--clearance", type=float, default=None, metavar="MM",
+    p.add_argument("--clearance", dest="clearance_mm", type=float, default=None, metavar="MM",
                    help="gap between mating faces in mm (default: the printer profile's)")
     p.add_argument("--gif", action="store_true", help="also animate the reconfiguration in the manual")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
@@ -24,20 +24,66 @@ def configure(p):
 def run(args) -> int:
     import sys
 
-    from dissect.pipeline import StageFailure, build, summary
     from dissect.core.errors import InputError
     from dissect.core.io import check_output_dir
+    from dissect.pipeline import BuildParams, StageFailure, build
+
+    from . import speak_flags
     from .cmd_design import params_from_args
 
-    if not (args.voxel_size > 0):
-        raise InputError(f"--voxel-size {args.voxel_size}: must be positive")
+    if not (args.voxel_size_mm > 0):
+        raise InputError(f"--voxel-size {args.voxel_size_mm}: must be positive")
     out = check_output_dir(args.output)
+    params = BuildParams(design=params_from_args(args), printer=args.printer, resolution=args.resolution,
+                         up_a=args.up_a, up_b=args.up_b, voxel_size_mm=args.voxel_size_mm,
+                         clearance_mm=args.clearance_mm, gif=args.gif)
     try:
-        res = build(args.mesh_a, args.mesh_b, params_from_args(args), args.resolution, args.up_a,
-                    args.up_b, args.printer, out, args.voxel_size, args.clearance, args.quiet, args.gif)
+        res = build(args.mesh_a, args.mesh_b, params, out, quiet=args.quiet)
     except StageFailure as exc:
-        sys.stderr.write(f"dissect build: error: {exc}\n")
+        sys.stderr.write(f"dissect build: error: {speak_flags(str(exc), args._flags)}\n")
         return exc.exit_code
     print(summary(res))
     print(f"wrote {out}/ (puzzle.json, report.json, fab/, sim.json, manual/)")
     return 0
+
+
+def summary(res) -> str:
+    # res: a dissect.pipeline.BuildResult
+    """The table `dissect build` prints when it ends."""
+    lines = []
+    p = res.puzzle
+    if p is not None:
+        sizes = [pc.size for pc in p.pieces]
+        lines.append(f"pieces          {len(p.pieces)} (voxels per piece {min(sizes)}..{max(sizes)}, "
+                     f"voxel {p.voxel_size_mm:g} mm)")
+    if res.report and "appearance" in res.report:
+        lines.append("form            deleted boundary voxels   steady  shake  blanket  hard floor")
+        steady = {f["name"]: f for f in (res.sim or {}).get("forms", [])}
+
+        def passed(tests, prefix):
+            sel = [t for t in tests if t["test"].startswith(prefix)]
+            return f"{sum(t['pass'] for t in sel)}/{len(sel)}" if sel else "-"
+
+        for a in res.report["appearance"]:
+            af = a["after_postprocess"]
+            pct = 100 * af["deleted_boundary"] / max(1, af["boundary_voxels"])
+            s = steady.get(a["form"])
+            st = "-"
+            if s:
+                st = (f"{'yes' if s['steady'] else 'NO':6s}  {passed(s['tests'], 'shake'):5s}  "
+                      f"{passed(s['tests'], 'drop-soft'):7s}  {passed(s['tests'], 'drop-hard')}")
+            lines.append(f"{a['form']:15s} {af['deleted_boundary']:4d} of {af['boundary_voxels']:<5d} "
+                         f"({pct:4.1f} %)      {st}")
+        if res.sim and not res.sim.get("strict"):
+            lines.append("                (steady = every shake and blanket drop; hard-floor drops are "
+                         "reported; `dissect sim --strict` requires them: docs/sim.md)")
+    if res.manifest:
+        plates = res.manifest.get("plates", [])
+        lines.append(f"plates          {len(plates)} for {res.manifest.get('printer_name', res.manifest.get('printer'))}")
+        for pl in plates:
+            t = pl.get("print_time") or "no slicer"
+            g = pl.get("filament_g")
+            lines.append(f"  plate {pl['index']}: pieces {pl['pieces']}, print time {t}"
+                         + (f", filament {g:.1f} g" if g is not None else ""))
+    lines.append("seconds         " + "  ".join(f"{k} {v:.1f}" for k, v in res.seconds.items()))
+    return "\n".join(lines)

@@ -18,13 +18,10 @@ def add_solver_options(p, pieces_required=True):
     p.add_argument("--up-a", default="z", metavar="AXIS", help="up axis of MESH_A (x, y, z, -x, -y, -z)")
     p.add_argument("--up-b", default="z", metavar="AXIS", help="up axis of MESH_B")
     p.add_argument("--seed", type=int, default=0, help="random seed; the same seed gives the same puzzle")
-    p.add_argument("--time-limit", type=float, default=600.0, metavar="SEC",
+    p.add_argument("--time-limit", dest="time_limit_s", type=float, default=600.0, metavar="SEC",
                    help="seconds for the search before giving up (exit 1)")
-    p.add_argument("--voxel-size", type=float, default=8.0, metavar="MM",
+    p.add_argument("--voxel-size", dest="voxel_size_mm", type=float, default=8.0, metavar="MM",
                    help="voxel edge in mm written to puzzle.json (fab's default size)")
-    p.add_argument("--model", choices=("formal", "exact"), default=None,
-                   help="stabilization model: the paper's formal model, or the exact minimal fix "
-                        "(default: see docs/solver.md)")
     p.add_argument("--quiet", action="store_true", help="no progress display")
 
 
@@ -37,10 +34,7 @@ def configure(p):
 
 def params_from_args(args):
     from dissect.solver.design.params import Params
-    kw = dict(pieces=args.pieces, seed=args.seed, time_limit=args.time_limit)
-    if args.model:
-        kw["model"] = args.model
-    return Params.default(**kw)
+    return Params.default(pieces=args.pieces, seed=args.seed, time_limit_s=args.time_limit_s)
 
 
 def run(args) -> int:
@@ -49,13 +43,14 @@ def run(args) -> int:
 
     from dissect.solver.design.run import run_design
 
-    if args.time_limit <= 0:
-        raise InputError(f"--time-limit {args.time_limit}: must be positive")
-    if not (args.voxel_size > 0):
-        raise InputError(f"--voxel-size {args.voxel_size}: must be positive")
+    if args.time_limit_s <= 0:
+        raise InputError(f"--time-limit {args.time_limit_s}: must be positive")
+    if not (args.voxel_size_mm > 0):
+        raise InputError(f"--voxel-size {args.voxel_size_mm}: must be positive")
     out = check_output_dir(args.output)
-    res = run_design(args.mesh_a, args.mesh_b, params_from_args(args), args.resolution, args.up_a,
-                     args.up_b, args.voxel_size, out, quiet=args.quiet)
+    res = run_design(args.mesh_a, args.mesh_b, params_from_args(args), resolution=args.resolution,
+                     up_a=args.up_a, up_b=args.up_b, voxel_size_mm=args.voxel_size_mm, out_dir=out,
+                     quiet=args.quiet)
     if res.puzzle is None:
         raise RunFailure(f"no puzzle: {res.failure}; the deepest partial result is in {out}/partial/ "
                          "(try another --seed, more --pieces, a higher --resolution or a longer --time-limit)")

@@ -15,14 +15,14 @@ def configure(p):
     p.add_argument("--printer", required=True, metavar="NAME",
                    help=("printer profile: a name from `dissect printers` or the path of a "
                                       ".toml profile (required)"))
-    p.add_argument("--voxel-size", type=float, default=None, metavar="MM",
+    p.add_argument("--voxel-size", dest="voxel_size_mm", type=float, default=None, metavar="MM",
                    help=("voxel edge in mm (default: the puzzle's voxel_size_mm)"))
-    p.add_argument("--clearance", type=float, default=None, metavar="MM",
+    p.add_argument("--clearance", dest="clearance_mm", type=float, default=None, metavar="MM",
                    help=("gap in mm between mating faces, below half a voxel; every "
                                       "exterior face moves in by half of it (default: the printer "
                                       "profile's default_clearance_mm)"))
     p.add_argument("--no-labels", action="store_true", help="do not engrave piece ids")
-    p.add_argument("--label-depth", type=float, default=0.6, metavar="MM",
+    p.add_argument("--label-depth", dest="label_depth_mm", type=float, default=0.6, metavar="MM",
                    help="engraving depth of the piece ids in mm")
     p.add_argument("--slicer-config", default=None, metavar="INI",
                    help=("your own PrusaSlicer .ini for slicing the plates (default: "
@@ -45,10 +45,10 @@ def run(args) -> int:
         prog.total = total
         prog.update(done, note)
 
-    manifest = run_fab(args.puzzle, args.printer, args.output, voxel_size_mm=args.voxel_size,
-                       clearance_mm=args.clearance, labels=not args.no_labels,
+    manifest = run_fab(args.puzzle, args.printer, args.output, voxel_size_mm=args.voxel_size_mm,
+                       clearance_mm=args.clearance_mm, labels=not args.no_labels,
                        slicer_config=args.slicer_config, progress=progress,
-                       label_depth_mm=args.label_depth, gcode=not args.no_gcode)
+                       label_depth_mm=args.label_depth_mm, gcode=not args.no_gcode)
     prog.close("done")
     t = manifest["totals"]
     print(f"wrote {args.output}: {t['pieces']} pieces on {t['plates']} plate"

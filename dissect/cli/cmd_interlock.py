@@ -24,13 +24,13 @@ def configure(p):
                    help="search: exact (SAT), tree (the paper's construction tree), or auto "
                         "(exact for --equal, --model recursive and shapes up to 64 voxels)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0); the same seed gives the same puzzle")
-    p.add_argument("--time-limit", type=float, default=600.0, metavar="SEC",
+    p.add_argument("--time-limit", dest="time_limit_s", type=float, default=600.0, metavar="SEC",
                    help="seconds for the search before giving up (exit 1)")
     p.add_argument("--resolution", "-r", type=int, default=16, metavar="N",
                    help="mesh SHAPE only: voxels along the longest side (4..64)")
     p.add_argument("--up", default="z", metavar="AXIS",
                    help="mesh SHAPE only: the mesh axis that points up (x, y, z, -x, -y, -z)")
-    p.add_argument("--voxel-size", type=float, default=8.0, metavar="MM",
+    p.add_argument("--voxel-size", dest="voxel_size_mm", type=float, default=8.0, metavar="MM",
                    help="voxel edge in mm written to puzzle.json")
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
@@ -43,13 +43,13 @@ def run(args) -> int:
     from dissect.solver.interlock.search import Request
     from dissect.solver.interlock.run import run_interlock
 
-    if not args.voxel_size > 0:
-        raise InputError(f"--voxel-size {args.voxel_size}: must be positive")
+    if not args.voxel_size_mm > 0:
+        raise InputError(f"--voxel-size {args.voxel_size_mm}: must be positive")
     out = check_output_dir(args.output)
     req = Request(pieces=args.pieces, equal=args.equal, model=args.model, method=args.method,
-                  seed=args.seed, time_limit=args.time_limit)
+                  seed=args.seed, time_limit_s=args.time_limit_s)
     res, message = run_interlock(args.shape, req, out, resolution=args.resolution, up=args.up,
-                                 voxel_size_mm=args.voxel_size, quiet=args.quiet)
+                                 voxel_size_mm=args.voxel_size_mm, quiet=args.quiet)
     if res.labels is None:
         raise RunFailure(f"{message}; see {out}/partial/report.json")
     if not args.quiet:

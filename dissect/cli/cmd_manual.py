@@ -13,7 +13,7 @@ def configure(p):
     p.add_argument("-o", "--output", metavar="DIR", required=True,
                    help=("output directory (required; created if missing; the files of an "
                                     "earlier manual there are replaced, other files are kept)"))
-    p.add_argument("--fab", metavar="FAB_DIR", default=None,
+    p.add_argument("--fab", dest="fab_dir", metavar="FAB_DIR", default=None,
                    help=("output directory of `dissect fab`: adds printer, material, clearance, "
                                     "plates, print time and filament to the cover (default: none)"))
     p.add_argument("--sim", metavar="REPORT.json", default=None,
@@ -43,7 +43,7 @@ def run(args) -> int:
         bar.total = total
         bar.update(done, note)
 
-    res = write_manual(puzzle, args.output, fab_dir=args.fab, sim_report=args.sim, gif=args.gif, progress=progress,
+    res = write_manual(puzzle, args.output, fab_dir=args.fab_dir, sim_report=args.sim, gif=args.gif, progress=progress,
                        title=args.title, image_width=args.image_width)
     bar.close(f"{res['pages']} pages")
     for w in res["warnings"]:

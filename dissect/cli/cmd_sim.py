@@ -40,7 +40,7 @@ def configure(p):
     p.add_argument("--drop-height", type=float, default=0.8, metavar="M", help="drop height, metres")
     p.add_argument("--drops", type=int, default=8, metavar="N",
                    help="drop orientations (each dropped onto both floors)")
-    p.add_argument("--voxel-size", type=float, default=None, metavar="MM",
+    p.add_argument("--voxel-size", dest="voxel_size_mm", type=float, default=None, metavar="MM",
                    help="voxel edge in mm (default: the puzzle's voxel_size_mm)")
     for flag, _, metavar, text in PARAM_OPTIONS:
         p.add_argument(flag, type=float, default=None, metavar=metavar, help=text)
@@ -54,7 +54,9 @@ def configure(p):
 
 def _params(args):
     from dissect.sim.model import SimParams
-    kw = {}
+    kw = {"drop_height_m": float(args.drop_height), "drops": int(args.drops)}
+    if args.friction is not None:
+        kw["friction"] = float(args.friction)
     for flag, field, _, _ in PARAM_OPTIONS:
         v = getattr(args, flag.lstrip("-").replace("-", "_"))
         if v is not None:
@@ -100,9 +102,8 @@ def run(args) -> int:
         bar.total = total
         bar.update(done, note)
 
-    kw = dict(forms=forms, tests=tests, friction=args.friction, drop_height_m=args.drop_height,
-              drops=args.drops, voxel_size_mm=args.voxel_size, seed=args.seed, progress=progress,
-              params=params, strict=args.strict)
+    kw = dict(params=params, forms=forms, tests=tests, voxel_size_mm=args.voxel_size_mm, seed=args.seed,
+              progress=progress, strict=args.strict)
     if out is not None:
         with staged_output(out) as tmp:
             rep = simulate(puzzle, out_dir=tmp, **kw)

@@ -9,6 +9,10 @@ DESCRIPTION = (
     "Writes DIR/voxelization.json, DIR/<form>.npz (occupancy, noticeability) and DIR/<form>.png.")
 
 
+# the pair's up axes are set by the one --up option, given once or twice
+FLAGS = {"up_a": "--up", "up_b": "--up"}
+
+
 def configure(p):
     p.add_argument("meshes", nargs="+", metavar="MESH", help="one or two mesh files")
     p.add_argument("--resolution", "-r", type=int, default=16, metavar="N",
@@ -45,8 +49,8 @@ def run(args) -> int:
         models = [voxelize_one(args.meshes[0], args.resolution, ups[0])]
         params = {"resolution": args.resolution, "pitch": models[0].pitch}
     else:
-        a, b, params = voxelize_pair(args.meshes[0], args.meshes[1], args.resolution, ups[0], ups[1],
-                                     tuple(form_names(*args.meshes)))
+        a, b, params = voxelize_pair(args.meshes[0], args.meshes[1], args.resolution, up_a=ups[0], up_b=ups[1],
+                                     names=tuple(form_names(*args.meshes)))
         models = [a, b]
     for m in models:
         for w in m.mesh.warnings:

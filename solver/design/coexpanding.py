@@ -141,19 +141,11 @@ def keeps_connected(r: np.ndarray, removed: np.ndarray) -> bool:
     return True if local_ok else _connected(r)
 
 
-def contacts(mask: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """Number of face neighbours of each point that are in mask."""
-    from dissect.core.grid import DIR_VECTORS
-    return sum(gather(mask, pts + v, False).astype(int) for v in DIR_VECTORS)
-
-
 def coexpand(build: Build, ao: tuple, notice: tuple, target: float, omega: float,
-             rng: np.random.Generator, notice_budget: float = np.inf, compact: float = 0.0,
-             guard: bool = False, O: tuple | None = None, mismatch: float = 0.0,
+             rng: np.random.Generator, *, notice_budget: float = np.inf, guard: bool = False,
              allow: np.ndarray | None = None) -> int:
     """Grow `build` in place until it has >= target voxels (or cannot grow).
 
-    `compact` > 0 multiplies E by 1 + compact * (6 - faces touching the piece) / 5.
     Candidates whose deletions alone would take the piece's deleted
     noticeability past `notice_budget` are skipped: co-cleaning would discard
     the piece for it anyway (0.05 M), so drawing them only wastes the
@@ -177,16 +169,6 @@ def coexpand(build: Build, ao: tuple, notice: tuple, target: float, omega: float
         if not ok.any():
             break
         E = column_cost(col, ao[0], ao[1], notice[0], notice[1], omega)
-        if mismatch > 0 and O is not None:
-            # our extension: a voxel that is in the overlap of either model
-            # (O > 1/2) orphans its counterpart there; make such growth cost more
-            off = (gather(O[0], cand, 1.0) > 0.5) | (gather(O[1], build.T.fwd(cand), 1.0) > 0.5)
-            E = E * (1.0 + mismatch * off)
-        if compact > 0:
-            # our extension: prefer candidates that touch the piece on more
-            # faces, so pieces grow as blocks (plugs that their surroundings
-            # can hold) rather than one-voxel skins along the surface
-            E = E * (1.0 + compact * (6 - contacts(build.p[0], cand)) / 5.0)
         w = np.where(ok, 1.0 / np.maximum(E, 1e-9), 0.0)
         i = int(rng.choice(len(w), p=w / w.sum()))
         changed = build.add_columns(col, np.array([i]))

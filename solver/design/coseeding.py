@@ -131,8 +131,8 @@ def rank_pairs(cands0: list[SeedCandidate], cands1: list[SeedCandidate], K: int,
 
 
 def pair_seeds(a: SeedCandidate, b: SeedCandidate, score: float, rank: int, rng: np.random.Generator,
-               rule: str = "pca", R: tuple | None = None, tables: ColumnTables | None = None,
-               O: tuple | None = None, cap: int = 0, per_pair: int = 4, radius: int = 3) -> list[Seed]:
+               rule: str = "pca", R: tuple | None = None, tables: ColumnTables | None = None, *,
+               cap: int = 0, per_pair: int = 4, radius: int = 3) -> list[Seed]:
     """The transforms T_i (and extraction directions) tried for one seed pair.
 
     rule "pca" (the paper, 5.2 step 3): the rotations snapped from the local
@@ -142,8 +142,7 @@ def pair_seeds(a: SeedCandidate, b: SeedCandidate, score: float, rank: int, rng:
     direction, first ranked by the run of corresponding voxels straight below
     the seeds and the local joint volume, then the 8 best checked for room to
     grow without a noticeable deletion (`free_region`); those with room for a
-    whole piece are kept, preferring the room that consumes incompatible
-    voxels in both models when O is given.
+    whole piece are kept, in that order.
     rule "identity": one shape cut into interlocking pieces (`dissect
     interlock`), every piece keeps its place."""
     def seed(rot, d0, variant):
@@ -157,11 +156,9 @@ def pair_seeds(a: SeedCandidate, b: SeedCandidate, score: float, rank: int, rng:
         out = []
         for rot, d0 in _viable_ranked(a, b, R, radius)[:8]:
             T = Transform(rot.astype(np.int64), (b.voxel - rot @ a.voxel).astype(np.int64))
-            room, inc = free_region(R, tables, T, d0, a.voxel, radius + 1, cap, O)
-            if room >= cap:
-                out.append((-round(inc, 6), len(out), rot, d0))
-        out.sort(key=lambda s: s[:2])
-        return [seed(rot, d0, v) for v, (_, _, rot, d0) in enumerate(out[:per_pair])]
+            if free_region(R, tables, T, d0, a.voxel, radius + 1, cap) >= cap:
+                out.append((rot, d0))
+        return [seed(rot, d0, v) for v, (rot, d0) in enumerate(out[:per_pair])]
     out, used = [], set()
     for variant, rot in enumerate(_sign_variants(a.axes, b.axes)):
         key = tuple(rot.ravel())
@@ -246,37 +243,27 @@ def deletes_nothing(tab: ColumnTables, T: Transform, d0: int, pts: np.ndarray) -
 
 
 def free_region(R: tuple, tab: ColumnTables, T: Transform, d0: int, seed: np.ndarray, radius: int,
-                cap: int, O: tuple | None = None) -> tuple[int, float]:
+                cap: int) -> int:
     """Room to grow: the face-connected region around `seed` that a piece with
     transform T and direction d0 could take without deleting a noticeable
     voxel (positions p of R0 with T(p) in R1 whose columns, section 5.2,
-    delete nothing noticeable). Returns (its size, up to `cap`; the mean
-    incompatibility 2 - O0(p) - O1(T p) over up to `cap` region voxels
-    nearest the seed, when O is given)."""
+    delete nothing noticeable). Returns its size, up to `cap`."""
     from .state import gather
     R0, R1 = R
     pts = _box_points(seed, radius, R0.shape)
     pts = pts[R0[tuple(pts.T)]]
     pts = pts[gather(R1, T.fwd(pts), False)]
     if len(pts) == 0:
-        return 0, 0.0
+        return 0
     ok = pts[deletes_nothing(tab, T, d0, pts)]
     lo = seed - radius
     grid = np.zeros((2 * radius + 1,) * 3, bool)
     grid[tuple((ok - lo).T)] = True
     c = tuple(seed - lo)
     if not grid[c]:
-        return 0, 0.0
+        return 0
     lab, _ = ndimage.label(grid, FACE6)
-    region = lab == lab[c]
-    size = min(cap, int(region.sum()))
-    if O is None:
-        return size, 0.0
-    rp = np.argwhere(region) + lo
-    dist = np.abs(rp - seed).sum(1)
-    rp = rp[np.argsort(dist, kind="stable")[:cap]]
-    inc = 2.0 - O[0][tuple(rp.T)] - gather(O[1], T.fwd(rp), 0.0)
-    return size, float(inc.mean())
+    return min(cap, int((lab == lab[c]).sum()))
 
 
 def _viable_ranked(a: SeedCandidate, b: SeedCandidate, R: tuple, radius: int, depth: int = 3):
@@ -320,85 +307,12 @@ def _rot_index(rot: np.ndarray) -> int:
     return int(np.flatnonzero((ROTATIONS == rot).all((1, 2)))[0])
 
 
-def orphan_transforms(X0: np.ndarray, X1: np.ndarray, k: int, min_count: int) -> list[tuple[Transform, int]]:
-    """The k rigid axis transforms T (24 rotations, every translation) with
-    the largest |X0 & T^-1(X1)|: where a piece could carry voxels that have
-    no counterpart in one shape to voxels without one in the other. Counts
-    for all translations of a rotation come from one FFT cross-correlation
-    (scipy.signal.fftconvolve)."""
-    from scipy.signal import fftconvolve
-    P = np.argwhere(X0)
-    if len(P) == 0 or not X1.any():
-        return []
-    F1 = X1.astype(np.float32)
-    found = []
-    for rot in ROTATIONS:
-        Q = P @ rot.T
-        lo = Q.min(0)
-        G = np.zeros(tuple(Q.max(0) - lo + 1), np.float32)
-        G[tuple((Q - lo).T)] = 1.0
-        conv = fftconvolve(F1, G[::-1, ::-1, ::-1], mode="full")
-        flat = conv.ravel()
-        top = np.argpartition(flat, -2)[-2:] if flat.size > 2 else np.arange(flat.size)
-        for idx in top:
-            cnt = int(round(float(flat[idx])))
-            if cnt < min_count:
-                continue
-            n = np.array(np.unravel_index(idx, conv.shape))
-            u = n - (np.array(G.shape) - 1)
-            found.append((cnt, Transform(rot.astype(np.int64), (u - lo).astype(np.int64))))
-    found.sort(key=lambda c: (-c[0], c[1].key()))
-    out, keys = [], set()
-    for cnt, T in found:
-        if T.key() not in keys:
-            keys.add(T.key())
-            out.append((T, cnt))
-        if len(out) == k:
-            break
-    return out
-
-
-def orphan_seeds(R: tuple, X: tuple, S0: np.ndarray, T: Transform, count: int, rank: int,
-                 tables: ColumnTables | None, cap: int, per_transform: int = 2) -> list[Seed]:
-    """Seeds for a piece that carries orphan voxels from one shape to the
-    other under T (our extension): voxels v of X0 with T(v) in X1 that can be
-    taken straight out along some d in R0 with T(v) out along T(d) in R1,
-    hardest first (highest S(v)), preferring room to grow (free_region)."""
-    from .state import gather
-    R0, R1 = R
-    I = np.argwhere(X[0])
-    I = I[gather(X[1], T.fwd(I), False)]
-    if len(I) == 0:
-        return []
-    clear0 = clear_directions(R0)
-    clear1 = clear_directions(R1)
-    order = np.argsort(-S0[tuple(I.T)], kind="stable")
-    out = []
-    for idx in order:
-        v = I[idx]
-        w = T.fwd(v[None])[0]
-        best = None
-        for d0 in range(6):
-            d1 = T.dir_fwd(d0)
-            if not (clear0[d0][tuple(v)] and gather(clear1[d1], w[None], False)[0]):
-                continue
-            room = free_region(R, tables, T, d0, v, 4, cap)[0] if tables is not None else cap
-            if best is None or room > best[0]:
-                best = (room, d0, d1)
-        if best is None or best[0] < cap:
-            continue
-        out.append(Seed((v, w), (best[1], best[2]), T, float(count), 8, rank))
-        if len(out) >= per_transform:
-            break
-    return out
-
-
-def common_regions(R: tuple, tab: ColumnTables, cap: int, transforms: list[Transform], first_only: bool = False):
+def common_regions(R: tuple, tab: ColumnTables, cap: int, transforms: list[Transform]):
     """Room for a whole piece (our extension to 5.2): for each alignment T
     (model 0 -> model 1) and extraction direction d0, the voxels p of R0 with
     T(p) in R1 whose columns (section 5.2) delete nothing noticeable in either
     model; yields (index of T, d0, component mask) for each face-connected
-    component of at least `cap` voxels (only the first per T if first_only)."""
+    component of at least `cap` voxels."""
     from .state import gather
     R0, R1 = R
     P0 = np.argwhere(R0)
@@ -408,7 +322,6 @@ def common_regions(R: tuple, tab: ColumnTables, cap: int, transforms: list[Trans
         pts = P0[gather(R1, T.fwd(P0), False)]
         if len(pts) < cap:
             continue
-        found = False
         for d0 in range(6):
             ok = pts[deletes_nothing(tab, T, d0, pts)]
             if len(ok) < cap:
@@ -419,11 +332,6 @@ def common_regions(R: tuple, tab: ColumnTables, cap: int, transforms: list[Trans
             sizes = np.bincount(lab.ravel(), minlength=n + 1)
             for c in np.flatnonzero(sizes[1:] >= cap) + 1:
                 yield ti, d0, lab == c
-                found = True
-                if first_only:
-                    break
-            if found and first_only:
-                break
 
 
 def region_seeds(R: tuple, tab: ColumnTables, S0: np.ndarray, cap: int, count: int,
@@ -456,17 +364,3 @@ def region_seeds(R: tuple, tab: ColumnTables, S0: np.ndarray, cap: int, count: i
         out.append(Seed((v, T.fwd(v[None])[0]), (int(d0), int(T.dir_fwd(d0))), T, -negs, 5, rank0 + rank,
                         comp))
     return out
-
-
-def room_share(R: tuple, notice: tuple, cap: int, per_rotation: int) -> float:
-    """Share of the best alignments (`per_rotation` translations for each of
-    the 24 rotations, by FFT overlap) that leave room for a whole piece of
-    `cap` voxels in the two remaining volumes (`common_regions`): a measure
-    of how alike R^1 and R^2 still are, piece by piece."""
-    from .alignments import candidate_transforms
-    Ts = candidate_transforms(R[0], R[1], cap, per_rotation, 24 * per_rotation)
-    if not Ts:
-        return 0.0
-    tab = column_tables(R, notice)
-    hits = {ti for ti, _, _ in common_regions(R, tab, cap, Ts, first_only=True)}
-    return len(hits) / (24.0 * per_rotation)

@@ -1,7 +1,7 @@
 """`dissect design`: two meshes -> a steady dissection puzzle (sections 3-5).
 
 voxelize (3) -> construction-tree search (5.1-5.4) -> post-process (5.5) ->
-puzzle.json, checked by solver.verify before it is written.
+puzzle.json, checked by dissect.core.verify before it is written.
 """
 from __future__ import annotations
 
@@ -34,12 +34,13 @@ class DesignResult:
 
 
 def check_request(voxels: int, pieces: int) -> None:
+    """InputError unless `pieces` pieces of at least MIN_PIECE_VOXELS fit in `voxels`."""
     if pieces < 2:
-        raise InputError(f"--pieces {pieces}: a dissection puzzle needs at least 2 pieces")
+        raise InputError(f"`pieces` {pieces}: a dissection puzzle needs at least 2 pieces")
     if voxels / pieces < MIN_PIECE_VOXELS:
         most = voxels // MIN_PIECE_VOXELS
-        raise InputError(f"--pieces {pieces} is too many for {voxels} voxels (at most {most} at this "
-                         f"resolution, {MIN_PIECE_VOXELS} voxels a piece); raise --resolution or lower --pieces")
+        raise InputError(f"`pieces` {pieces} is too many for {voxels} voxels (at most {most} at this "
+                         f"resolution, {MIN_PIECE_VOXELS} voxels a piece); raise `resolution` or lower `pieces`")
 
 
 def to_puzzle(state: State, models, voxel_size_mm: float, meta: dict) -> Puzzle:
@@ -67,7 +68,7 @@ def _form_stats(state: State, inp, k: int) -> dict:
             "added": 0, "boundary_voxels": int(inp.boundary[k].sum())}
 
 
-def design_models(a, b, params: Params, voxel_size_mm: float = 8.0, progress=None,
+def design_models(a, b, params: Params, *, voxel_size_mm: float = 8.0, progress=None,
                   extra_meta: dict | None = None) -> DesignResult:
     """Design from two voxel models (solver.voxelize.VoxelModel)."""
     check_request(min(a.voxels, b.voxels), params.pieces)
@@ -91,7 +92,8 @@ def design_models(a, b, params: Params, voxel_size_mm: float = 8.0, progress=Non
     before = [_form_stats(state, inp, k) for k in (0, 1)]
     t1 = time.perf_counter()
     rng = np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=(1,)))
-    state, post = postprocess(state, inp, params, rng)
+    state, post = postprocess(state, inp, params.post, rng,
+                              size_m=(params.tree.size_min_m, params.tree.size_max_m))
     timings["postprocess"] = time.perf_counter() - t1
     after = [_form_stats(state, inp, k) for k in (0, 1)]
     meta = {"seed": params.seed, "parameters": params.to_dict(), "tool_version": _version(),

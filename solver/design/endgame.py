@@ -347,7 +347,7 @@ def check_state(child: State, n_fixed: int) -> str:
     return ""
 
 
-def finish(state: State, k: int, lo: int, hi: int, notice, budget: int, max_conflicts: int,
+def finish(state: State, k: int, *, lo: int, hi: int, notice, budget: int, max_conflicts: int,
            improve_conflicts: int, deadline: float, transforms: int = 24, hold: bool = True) -> EndResult:
     """The last k pieces of `state` (see the module docstring). `budget`:
     noticeable deletions allowed, in quarters of N (NOTICE_STEPS). Raises

@@ -94,33 +94,3 @@ def options(G: np.ndarray, i: int, dirs: dict[int, int], r: int) -> list[Option]
 
 def best_option(G, i, dirs, r) -> Option:
     return options(G, i, dirs, r)[0]
-
-
-UNFIXABLE = -2
-EXACT = -1
-
-
-def exact_option(G: np.ndarray, i: int, d_i: int, r: int) -> Option:
-    """The smallest set of directions along which R_i must block P_i so that
-    the intermediate assembly [P_1..P_i, R_i] is generalized interlocking,
-    found by testing the assembly exactly (our extension; see docs/solver.md).
-    Blocking P_i by R_i along d adds the edges i -> r in G_d and r -> i in
-    G_-d. partner is EXACT, or UNFIXABLE when even all five directions fail
-    (a violation that does not involve P_i)."""
-    from itertools import combinations
-
-    from dissect.core.blocking import gi_fast
-    nodes = list(range(1, r + 1))
-    have = frozenset(d for d in ALL if G[d, i, r])
-    if gi_fast(G, nodes):
-        return Option(EXACT, have, frozenset())
-    free = [d for d in range(6) if d != d_i and d not in have]
-    for size in range(1, len(free) + 1):
-        for combo in combinations(free, size):
-            G2 = G.copy()
-            for d in combo:
-                G2[d, i, r] = True
-                G2[d ^ 1, r, i] = True
-            if gi_fast(G2, nodes):
-                return Option(EXACT, have | frozenset(combo), frozenset(combo))
-    return Option(UNFIXABLE, ALL - {d_i}, frozenset(free))

@@ -26,6 +26,7 @@ import numpy as np
 
 from dissect.core.blocking import blocking_graphs, gi_fast
 from dissect.core.grid import DIR_VECTORS, ahead, is_connected
+from .params import PostParams
 from .state import DELETED, EMPTY, Inputs, State
 
 
@@ -66,8 +67,8 @@ def hole_depth(state: State, k: int, voxels: np.ndarray) -> np.ndarray:
 class FormChecks:
     """Validation of a whole puzzle state (both forms)."""
 
-    def __init__(self, state: State, inp: Inputs, params):
-        self.inp, self.params = inp, params
+    def __init__(self, state: State, inp: Inputs, size_m: tuple[float, float]):
+        self.inp, self.size_m = inp, size_m
         self.m = len(state.pieces)
         self.order = [p.id for p in state.pieces]   # disassembly: P_1 .. P_n, last stays
         self.dirs = {p.id: p.dirs for p in state.pieces}
@@ -79,7 +80,7 @@ class FormChecks:
             for pid in touched:
                 mask = lab == pid
                 n = int(mask.sum())
-                if n < self.params.size_min * M or n > self.params.size_max * M or not is_connected(mask):
+                if n < self.size_m[0] * M or n > self.size_m[1] * M or not is_connected(mask):
                     return False
             g = np.where(lab > 0, lab, 0)
             if not gi_fast(blocking_graphs(g, self.m), range(1, self.m + 1)):
@@ -135,10 +136,12 @@ def _hole_score(state: State, inp: Inputs) -> float:
     return float(sum(inp.notice[k][deleted_boundary(state, inp, k)].sum() for k in (0, 1)))
 
 
-def postprocess(state: State, inp: Inputs, params, rng: np.random.Generator, deadline=None) -> tuple[State, PostStats]:
-    """Returns the improved state and statistics (N_before / N_after per form)."""
+def postprocess(state: State, inp: Inputs, params: PostParams, rng: np.random.Generator, *,
+                size_m: tuple[float, float], deadline=None) -> tuple[State, PostStats]:
+    """Returns the improved state and statistics (N_before / N_after per form).
+    size_m: the pieces' size bounds in units of M (the tree's size_min_m, size_max_m)."""
     import time
-    checks = FormChecks(state, inp, params)
+    checks = FormChecks(state, inp, size_m)
     score = _hole_score(state, inp)
     before = tuple(int(deleted_boundary(state, inp, k).sum()) for k in (0, 1))
     added, attempts, passes = 0, 0, 0

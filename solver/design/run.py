@@ -14,11 +14,12 @@ from .state import DELETED
 from dissect.solver.voxelize import form_names, voxelize_pair
 
 
-def run_design(mesh_a, mesh_b, params: Params, resolution: int, up_a: str, up_b: str,
+def run_design(mesh_a, mesh_b, params: Params, *, resolution: int, up_a: str, up_b: str,
                voxel_size_mm: float, out_dir, quiet: bool = False, progress=None) -> DesignResult:
     """Voxelize, design and write DIR/puzzle.json, report.json and previews
     (or DIR/partial/ on failure). Raises InputError for bad input."""
-    a, b, vparams = voxelize_pair(mesh_a, mesh_b, resolution, up_a, up_b, tuple(form_names(mesh_a, mesh_b)))
+    a, b, vparams = voxelize_pair(mesh_a, mesh_b, resolution, up_a=up_a, up_b=up_b,
+                                names=tuple(form_names(mesh_a, mesh_b)))
     for m in (a, b):
         for w in m.mesh.warnings:
             warn(w)
@@ -30,8 +31,8 @@ def run_design(mesh_a, mesh_b, params: Params, resolution: int, up_a: str, up_b:
         if progress:
             progress(depth, params.pieces, f"{depth} of {params.pieces} pieces")
 
-    res = design_models(a, b, params, voxel_size_mm, on_progress,
-                        {"voxelization": {k: v for k, v in vparams.items() if k != "count_search"},
+    res = design_models(a, b, params, voxel_size_mm=voxel_size_mm, progress=on_progress,
+                        extra_meta={"voxelization": {k: v for k, v in vparams.items() if k != "count_search"},
                          "meshes": [str(mesh_a), str(mesh_b)], "resolution": resolution,
                          "up": [up_a, up_b]})
     bar.close("done" if res.puzzle is not None else "failed")

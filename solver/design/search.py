@@ -23,7 +23,7 @@ import numpy as np
 from dissect.core.blocking import blocking_graphs, gi_fast, removable
 from .cocleaning import coclean, deleted_notice
 from .coexpanding import Build, coexpand
-from .coseeding import candidates, column_tables, orphan_seeds, orphan_transforms, pair_seeds, rank_pairs, region_seeds, room_share
+from .coseeding import candidates, column_tables, pair_seeds, rank_pairs, region_seeds
 from dissect.core.grid import ahead, is_connected, shift
 from .alignments import candidate_transforms
 from .metrics import accessibility, best_overlap, compactness, compatibility, seed_suitability
@@ -94,12 +94,13 @@ def node_metrics(state: State, inp: Inputs, params: Params):
     """Metrics of section 5.1 on the remaining volumes of a node. The overlap
     alignment is searched over all 24 rotations at the root; below it over
     the rotations snapped from the principal axes plus the parent's, unless
-    params.realign is False (then the root's alignment is kept)."""
+    params.metrics.realign is False (then the root's alignment is kept)."""
+    mp = params.metrics
     R = (state.remain(0), state.remain(1))
-    A = tuple(accessibility(r, params.access_alpha, params.access_j) for r in R)
-    if state.align is None or params.realign:
+    A = tuple(accessibility(r, mp.access_alpha, mp.access_j) for r in R)
+    if state.align is None or mp.realign:
         extra = [state.align.rot] if state.align is not None else None
-        T, _ = best_overlap(R[0], R[1], all_rotations=state.align is None, radius=params.overlap_radius,
+        T, _ = best_overlap(R[0], R[1], all_rotations=state.align is None, radius=mp.overlap_radius_voxels,
                             extra=extra)
         state.align = T
     T = state.align
@@ -122,24 +123,23 @@ def blocked_directions(lab: np.ndarray, n: int) -> np.ndarray:
 
 def validate(state: State, build: Build, inp: Inputs, params: Params) -> tuple[bool, str]:
     """Validity of a candidate P_i (section 5.4), in both models."""
+    tp = params.tree
     M = inp.M
     i = state.n + 1
     size = build.size
-    if size < params.size_min * M:
+    if size < tp.size_min_m * M:
         return False, "too small"
-    if size > params.size_max * M:
+    if size > tp.size_max_m * M:
         return False, "too large"
-    if deleted_notice(build, inp.notice) >= params.valid_notice * M * ramp(state, inp, params):
+    if deleted_notice(build, inp.notice) >= tp.valid_notice_m * M * ramp(state, inp, params):
         return False, "deleted noticeability"
     left = inp.m - i
     for k in (0, 1):
         if not is_connected(build.p[k]):
             return False, "piece not connected"
         rest = int(build.r[k].sum())
-        if rest < left * params.size_min * M:
+        if rest < left * tp.size_min_m * M:
             return False, "remaining volume too small"
-        if params.rest_bound and rest > left * params.size_max * M:
-            return False, "remaining volume too large"
         if not is_connected(build.r[k]):
             return False, "remaining volume disconnected"
         # piece leaves along d_i without touching R_i
@@ -154,7 +154,7 @@ def validate(state: State, build: Build, inp: Inputs, params: Params) -> tuple[b
             after = blocked_directions(after_lab, state.n)
             if (before[1:] & ~after[1:]).any():
                 return False, "blocking voxels deleted"
-        if params.exact_gi:
+        if tp.exact_gi:
             from .stabilize import assembly_labels
             g, ii, r = assembly_labels(state, build, k)
             G = blocking_graphs(g, r)
@@ -175,31 +175,27 @@ def apply_build(state: State, build: Build, partners=(0, 0)) -> tuple[State, Pie
 
 
 def rank(child: State, build: Build, inp: Inputs, O: tuple, params: Params, align=None) -> float:
-    """F = w1 F1 + w2 F2 - w3 F3 (eq. 6). With params.rank_exact the
+    """F = w1 F1 + w2 F2 - w3 F3 (eq. 6). With params.tree.rank_exact the
     compatibility in F3 is recomputed on R_i under the node's alignment, so a
     piece that takes voxels whose counterparts stay behind (orphaning them)
     ranks lower; otherwise the node's O restricted to R_i is used."""
+    tp, mp = params.tree, params.metrics
     F1 = deleted_notice(build, inp.notice)
     R = (child.remain(0), child.remain(1))
     F2 = abs(int(R[0].sum()) - int(R[1].sum()))
-    if params.rank_exact and align is not None and R[0].any() and R[1].any():
+    if tp.rank_exact and align is not None and R[0].any() and R[1].any():
         O = compatibility(R[0], R[1], align)
     F3 = 0.0
     for k in (0, 1):
         if R[k].any():
-            A = accessibility(R[k], params.access_alpha, params.access_j)
+            A = accessibility(R[k], mp.access_alpha, mp.access_j)
             F3 += float((A * O[k])[R[k]].sum() / R[k].sum())
-    F = params.w1 * F1 + params.w2 * F2 - params.w3 * F3
-    if params.room_weight > 0 and inp.m - child.n >= 2:
-        # our extension: prefer pieces that leave room for further pieces in
-        # both remaining volumes (coseeding.room_share)
-        F -= params.room_weight * room_share(R, inp.notice, min_piece(inp, params), params.region_per_rotation)
-    return F
+    return tp.w1 * F1 + tp.w2 * F2 - tp.w3 * F3
 
 
 def min_piece(inp: Inputs, params: Params) -> int:
     """The smallest valid piece, in voxels: ceil(0.6 M) (section 5.4)."""
-    return int(np.ceil(params.size_min * inp.M))
+    return int(np.ceil(params.tree.size_min_m * inp.M))
 
 
 def ramp(state: State, inp: Inputs, params: Params) -> float:
@@ -207,44 +203,43 @@ def ramp(state: State, inp: Inputs, params: Params) -> float:
     1 for the paper; with notice_ramp r it grows linearly to 1 + r for the
     last pieces, whose remaining volumes leave least choice (post-processing
     then adds back what it can)."""
-    return 1.0 + params.notice_ramp * state.n / max(1, inp.m - 1)
+    return 1.0 + params.cleaning.notice_ramp * state.n / max(1, inp.m - 1)
 
 
 def expand_target(state: State, inp: Inputs, params: Params) -> float:
     """Co-expansion stops at about expand_fraction x M (section 5.2). With
-    params.balance the M used is the remaining volume over the pieces still
+    params.expanding.balance the M used is the remaining volume over the pieces still
     to make, so that pieces that came out small (our co-cleaning and
     co-blocking add less than the paper's) are made up by the next ones and
     the last piece is not left too large."""
-    if not params.balance:
-        return params.expand_fraction * inp.M
+    ep, tp = params.expanding, params.tree
+    if not ep.balance:
+        return ep.expand_fraction * inp.M
     left = inp.m - state.n
     Mi = 0.5 * (state.remain(0).sum() + state.remain(1).sum()) / left
-    return float(np.clip(params.balance_fraction * Mi, params.size_min * inp.M, params.size_max * inp.M))
+    return float(np.clip(ep.balance_fraction * Mi, tp.size_min_m * inp.M, tp.size_max_m * inp.M))
 
 
 def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, stats: Stats,
            deadline: float) -> list[Child]:
     """Candidates for the next piece, valid ones ranked by F (at most K)."""
+    sp, tp = params.seeding, params.tree
     stats.nodes += 1
     with _Timer(stats, "metrics"):
         R, A, O, C, _ = node_metrics(state, inp, params)
         ao = (A[0] * O[0], A[1] * O[1])
-        S = tuple(seed_suitability(R[k], O[k], A[k], params.gamma_a) for k in (0, 1))
+        S = tuple(seed_suitability(R[k], O[k], A[k], sp.gamma_a) for k in (0, 1))
         size = max(4, int(round(inp.M)))
     with _Timer(stats, "coseeding"):
-        K = params.seed_pairs
-        tables = column_tables(R, inp.notice) if params.transform_rule == "free" else None
-        if params.skin_seeds > 0:
-            c0, c1, pairs = _skin_pairs(R, S, C, O, params, size, K * (1 + params.extra_batches))
-        else:
-            c0 = candidates(R[0], S[0], C[0], params.seed_candidates, size)
-            c1 = candidates(R[1], S[1], C[1], params.seed_candidates, size)
-            pairs = rank_pairs(c0, c1, K * (1 + params.extra_batches), params.pairs_per_seed)
+        K = sp.seed_pairs
+        tables = column_tables(R, inp.notice) if sp.transform_rule == "free" else None
+        c0 = candidates(R[0], S[0], C[0], sp.seed_candidates, size)
+        c1 = candidates(R[1], S[1], C[1], sp.seed_candidates, size)
+        pairs = rank_pairs(c0, c1, K * (1 + tp.extra_batches), sp.pairs_per_seed)
     stats.depth_nodes[state.n] += 1
     out: list[Child] = []
     seen = set()
-    cap = int(np.ceil(params.room_fraction * params.size_min * inp.M))
+    cap = int(np.ceil(sp.room_fraction * tp.size_min_m * inp.M))
 
     def attempt(seeds) -> int:
         """Try each seed as a candidate piece; the valid ones join `out`."""
@@ -258,40 +253,23 @@ def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, 
                 valid += 1
         return valid
 
-    if params.orphan_transforms > 0 and state.align is not None:
-        # our extension: pieces that carry voxels without a counterpart in one
-        # shape onto voxels without one in the other, found by correlating the
-        # two orphan sets over all rigid axis transforms
-        with _Timer(stats, "orphans"):
-            from .alignments import orphan_sets
-            X = orphan_sets(R, state.align)
-            tabs = tables if tables is not None else column_tables(R, inp.notice)
-            found = orphan_transforms(X[0], X[1], params.orphan_transforms, cap)
-        for rank, (T, cnt) in enumerate(found):
-            with _Timer(stats, "orphans"):
-                seeds = orphan_seeds(R, X, S[0], T, cnt, -1 - rank, tabs, cap)
-            attempt(seeds)
-    region_done = params.region_seeds <= 0
-
     def region() -> None:
         """Our extension: seeds inside the largest common regions of the two
         remaining volumes over all alignments (coseeding.region_seeds), when
         the paired seeds gave too few valid pieces."""
-        nonlocal region_done
-        region_done = True
-        if len(out) >= params.min_children:
+        if len(out) >= tp.min_children:
             return
         with _Timer(stats, "coseeding"):
             # room for a whole piece, since co-expansion stays inside the region
             room = min_piece(inp, params)
-            Ts = candidate_transforms(R[0], R[1], room, params.region_per_rotation, 24 * params.region_per_rotation)
+            Ts = candidate_transforms(R[0], R[1], room, sp.region_per_rotation, 24 * sp.region_per_rotation)
             tabs = tables if tables is not None else column_tables(R, inp.notice)
-            rs = region_seeds(R, tabs, S[0], room, params.region_seeds, Ts)
+            rs = region_seeds(R, tabs, S[0], room, sp.region_seeds, Ts)
         stats.region_candidates += len(rs)
         stats.region_valid += attempt(rs)
 
     memo: dict = {}
-    for batch in range(1 + params.extra_batches):
+    for batch in range(1 + tp.extra_batches):
         # batch 0 is the paper's K seed pairs; further batches (our extension,
         # only while too few candidates are valid) take the next-ranked pairs,
         # and once those run out, the best pairs again with fresh random draws
@@ -303,66 +281,36 @@ def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, 
             with _Timer(stats, "coseeding"):
                 # rule "free" is deterministic: a pair drawn again in a later
                 # batch (fresh co-expansion draws) reuses its seeds
-                seeds = memo.get(rank) if params.transform_rule == "free" else None
+                seeds = memo.get(rank) if sp.transform_rule == "free" else None
                 if seeds is None:
-                    seeds = pair_seeds(c0[i], c1[j], score, rank, rng, params.transform_rule, R, tables,
-                                       O if params.free_compat else None, cap)
+                    seeds = pair_seeds(c0[i], c1[j], score, rank, rng, sp.transform_rule, R, tables, cap=cap)
                     memo[rank] = seeds
             attempt(seeds)
-        if not region_done and batch + 1 >= params.region_batch >= 1:
-            region()
-        if len(out) >= params.min_children:
+        if len(out) >= tp.min_children:
             break
-        if params.dead_batches > 0 and not out and batch + 1 >= params.dead_batches:
-            break
-    if not region_done:
+    if sp.region_seeds > 0:
         region()
     out.sort(key=lambda c: c.F)
-    stats.depth_valid[state.n] += min(len(out), params.children)
-    return out[: params.children]
-
-
-def _skin_pairs(R, S, C, O, params: Params, size: int, n: int):
-    """Seed candidates and pairs with the non-overlap skins first (our
-    extension): a fraction params.skin_seeds of the L candidates of each model
-    are the best S(v) among voxels outside the overlap (O < 1/2); pairs of two
-    such candidates come first (by eq. 4), then the paper's pairs among all
-    candidates. A piece seeded there carries voxels without a counterpart in
-    one shape onto voxels without one in the other, while the deletion
-    budgets of the early pieces are unspent."""
-    L = params.seed_candidates
-    ns = max(1, int(round(params.skin_seeds * L)))
-    cs, ca = [], []
-    for k in (0, 1):
-        skin = S[k] * (O[k] < 0.5)
-        a = candidates(R[k], skin, C[k], ns, size)
-        b = candidates(R[k], S[k], C[k], L, size)
-        have = {tuple(c.voxel) for c in a}
-        cs.append(len(a))
-        ca.append(a + [c for c in b if tuple(c.voxel) not in have][: max(0, L - len(a))])
-    first = rank_pairs(ca[0][:cs[0]], ca[1][:cs[1]], n, params.pairs_per_seed)
-    rest = rank_pairs(ca[0], ca[1], n, params.pairs_per_seed)
-    got = {(i, j) for _, i, j in first}
-    pairs = first + [p for p in rest if (p[1], p[2]) not in got]
-    return ca[0], ca[1], pairs[:n]
+    stats.depth_valid[state.n] += min(len(out), tp.children)
+    return out[: tp.children]
 
 
 def _candidate(state, inp, params, rng, stats, R, ao, O, seed, seen) -> Child | None:
     """Dissect (co-expand, co-clean), stabilize and validate one candidate."""
+    ep, tp = params.expanding, params.tree
+    budget = params.cleaning.clean_notice_m * inp.M * ramp(state, inp, params)
     stats.candidates += 1
     with _Timer(stats, "coexpanding"):
         build = Build.start(R, seed.T, seed.dirs, seed.voxels[0])
-        coexpand(build, ao, inp.notice, expand_target(state, inp, params), params.omega, rng,
-                 params.clean_notice * inp.M * ramp(state, inp, params), params.compact, params.guard_fragments, O,
-                 params.mismatch, seed.region)
-    if build.size < params.size_min * inp.M * params.early_abort:
+        coexpand(build, ao, inp.notice, expand_target(state, inp, params), ep.omega, rng,
+                 notice_budget=budget, guard=ep.guard_fragments, allow=seed.region)
+    if build.size < tp.size_min_m * inp.M * ep.early_abort:
         # our extension: a piece that stalled far below the minimum size is
         # dropped before the (costlier) cleaning and stabilization
         stats.rejected["co-expanding: stalled"] += 1
         return None
     with _Timer(stats, "cocleaning"):
-        ok, why = coclean(build, inp.notice, params.size_max * inp.M,
-                          params.clean_notice * inp.M * ramp(state, inp, params))
+        ok, why = coclean(build, inp.notice, tp.size_max_m * inp.M, budget)
     if not ok:
         stats.rejected["co-cleaning: " + why] += 1
         return None
@@ -372,7 +320,7 @@ def _candidate(state, inp, params, rng, stats, R, ao, O, seed, seen) -> Child | 
         return None
     seen.add(key)
     with _Timer(stats, "stabilize"):
-        build, res = stabilize(state, build, ao, inp.notice, params, rng)
+        build, res = stabilize(state, build, ao, inp.notice, params.stabilize, ep.omega, rng)
     stats.coblocking_structures += res.structures
     if not res.ok:
         stats.rejected["stabilize: " + res.reason] += 1
@@ -417,12 +365,13 @@ def last_piece(state: State, inp: Inputs, params: Params, stats: Stats) -> State
     from .metrics import overlap_candidates
     from dissect.core.grid import FACE6
     from scipy import ndimage
+    lp, tp = params.last, params.tree
     stats.final_attempts += 1
     R = (state.remain(0), state.remain(1))
     i = state.n + 1
     M = inp.M
     why = "size"
-    for T, _ in overlap_candidates(R[0], R[1], params.last_alignments, params.overlap_radius + 1):
+    for T, _ in overlap_candidates(R[0], R[1], lp.last_alignments, params.metrics.overlap_radius_voxels + 1):
         V0 = np.argwhere(R[0])
         corr = gather(R[1], T.fwd(V0), False)
         q = np.zeros(R[0].shape, bool)
@@ -432,22 +381,22 @@ def last_piece(state: State, inp: Inputs, params: Params, stats: Stats) -> State
             sizes = np.bincount(lab.ravel())
             sizes[0] = 0
             q = lab == int(np.argmax(sizes))
-        if params.trim_last and q.sum() > params.size_max * M:
+        if lp.trim_last and q.sum() > tp.size_max_m * M:
             pts = np.argwhere(q)
             quiet = np.zeros(q.shape, bool)
             n1 = gather(inp.notice[1], T.fwd(pts), 1.0)
             quiet[tuple(pts[(inp.notice[0][tuple(pts.T)] == 0) & (n1 == 0)].T)] = True
             touching = ndimage.binary_dilation(state.lab[0] > 0, FACE6)
-            q = _trim(q, touching & q, quiet & ~touching, int(params.size_max * M))
+            q = _trim(q, touching & q, quiet & ~touching, int(tp.size_max_m * M))
         size = int(q.sum())
-        if size < params.size_min * M or size > params.size_max * M:
+        if size < tp.size_min_m * M or size > tp.size_max_m * M:
             why = "size"
             continue
         p1 = np.zeros(R[1].shape, bool)
         p1[tuple(T.fwd(np.argwhere(q)).T)] = True
         build = Build(T, (0, 0), [np.zeros_like(R[0]), np.zeros_like(R[1])], [q, p1],
                       [R[0] & ~q, R[1] & ~p1])
-        if deleted_notice(build, inp.notice) >= params.last_notice * M:
+        if deleted_notice(build, inp.notice) >= lp.last_notice_m * M:
             why = "deleted noticeability"
             continue
         if not is_connected(p1):
@@ -499,12 +448,14 @@ def endgame(state: State, inp: Inputs, params: Params, stats: Stats) -> State | 
     both models, everything else is deleted (unnoticeable voxels only, within
     the alpha budget), and both forms must be generalized interlocking."""
     from .metrics import overlap_candidates
+    lp, tp = params.last, params.tree
+    radius = params.metrics.overlap_radius_voxels + 1
     stats.endgame_attempts += 1
     R = (state.remain(0), state.remain(1))
     M = inp.M
-    lo, hi = params.size_min * M, params.size_max * M
+    lo, hi = tp.size_min_m * M, tp.size_max_m * M
     i, j = state.n + 1, state.n + 2
-    for T_last, _ in overlap_candidates(R[0], R[1], params.last_alignments, params.overlap_radius + 1):
+    for T_last, _ in overlap_candidates(R[0], R[1], lp.last_alignments, radius):
         q0 = _overlap_part(R[0], R[1], T_last)
         if not (lo <= q0.sum() <= hi + M):
             continue
@@ -513,7 +464,7 @@ def endgame(state: State, inp: Inputs, params: Params, stats: Stats) -> State | 
         A = (R[0] & ~q0, R[1] & ~q1)
         if not A[0].any() or not A[1].any():
             continue
-        for T_n, _ in overlap_candidates(A[0], A[1], params.last_alignments, params.overlap_radius + 1):
+        for T_n, _ in overlap_candidates(A[0], A[1], lp.last_alignments, radius):
             p0 = _overlap_part(A[0], A[1], T_n)
             if not (lo <= p0.sum() <= hi):
                 continue
@@ -538,7 +489,7 @@ def endgame(state: State, inp: Inputs, params: Params, stats: Stats) -> State | 
             qq1[tuple(T_last.fwd(np.argwhere(qq0)).T)] = True
             dele = (R[0] & ~qq0 & ~p0, R[1] & ~qq1 & ~p1)
             spent = float(inp.notice[0][dele[0]].sum() + inp.notice[1][dele[1]].sum())
-            if spent >= params.valid_notice * M + params.last_notice * M:
+            if spent >= tp.valid_notice_m * M + lp.last_notice_m * M:
                 continue
             for d0 in range(6):
                 d1 = T_n.dir_fwd(d0)
@@ -564,16 +515,6 @@ def endgame(state: State, inp: Inputs, params: Params, stats: Stats) -> State | 
     return None
 
 
-def mismatch_count(state: State, params: Params) -> int:
-    """Voxels of both remaining volumes outside their best overlap (searched
-    around the state's alignment): what the remaining pieces must still
-    carry from one shape to the other."""
-    R = (state.remain(0), state.remain(1))
-    extra = [state.align.rot] if state.align is not None else None
-    _, ov = best_overlap(R[0], R[1], all_rotations=False, radius=params.overlap_radius, extra=extra)
-    return int(R[0].sum() + R[1].sum() - 2 * ov)
-
-
 def _rng_for(params: Params, path) -> np.random.Generator:
     """The generator of the tree node at `path` (child indices from the root):
     a node's draws do not depend on the order nodes are visited in."""
@@ -585,23 +526,20 @@ def exact_end(child: State, inp: Inputs, params: Params, stats: Stats, deadline:
     """The last m - n pieces by the exact search of solver.endgame_exact.
     Raises TimeLimit(best) when the deadline passes."""
     from .endgame import EndTimeLimit, finish
+    lp = params.last
     k = inp.m - child.n
-    if max(int(child.remain(0).sum()), int(child.remain(1).sum())) > params.exact_end_voxels:
+    if max(int(child.remain(0).sum()), int(child.remain(1).sum())) > lp.exact_end_voxels:
         # the formula grows with voxels x piece size; beyond this, one solver
         # chunk takes seconds and no first puzzle was found within budget
         stats.rejected["exact end game: remaining volume too large"] += 1
         return None
-    if params.exact_end_total and stats.exact_end_conflicts >= params.exact_end_total:
-        # the run's budget for exact end games is spent (counted in
-        # conflicts, so the cut-off is the same on any machine)
-        stats.rejected["exact end game: run budget spent"] += 1
-        return None
     stats.exact_end_attempts += 1
     t = time.perf_counter()
     try:
-        r = finish(child, k, min_piece(inp, params), int(params.size_max * inp.M), inp.notice,
-                   int(params.exact_end_notice * inp.M * 4), params.exact_end_conflicts,
-                   params.exact_end_improve, deadline, params.exact_end_transforms, params.exact_hold)
+        r = finish(child, k, lo=min_piece(inp, params), hi=int(params.tree.size_max_m * inp.M),
+                   notice=inp.notice, budget=int(lp.exact_end_notice_m * inp.M * 4),
+                   max_conflicts=lp.exact_end_conflicts, improve_conflicts=lp.exact_end_improve,
+                   deadline=deadline, transforms=lp.exact_end_transforms, hold=lp.exact_hold)
     except EndTimeLimit:
         raise TimeLimit(best)
     finally:
@@ -613,74 +551,24 @@ def exact_end(child: State, inp: Inputs, params: Params, stats: Stats, deadline:
 
 
 def _exact_applies(state: State, inp: Inputs, params: Params) -> bool:
-    return params.exact_end >= 2 and 2 <= inp.m - state.n <= params.exact_end
+    return params.last.exact_end >= 2 and 2 <= inp.m - state.n <= params.last.exact_end
 
 
-def _complete(child: State, inp: Inputs, params: Params, stats: Stats,
-              deadline: float = float("inf"), best: State | None = None) -> State | None:
+def _complete(child: State, inp: Inputs, params: Params, stats: Stats) -> State | None:
     """The whole puzzle from a state one piece short (the last piece, 5.4) or,
-    with params.endgame, two pieces short, or with params.exact_end up to
-    that many pieces short (solver.endgame_exact, tried first); None when that
-    fails or the state is not that deep. Raises TimeLimit(best) when the
-    deadline passes."""
-    if params.exact_first and _exact_applies(child, inp, params):
-        done = exact_end(child, inp, params, stats, deadline, best)
-        if done is not None:
-            return done
+    with params.last.endgame, two pieces short; None when that fails or the
+    state is not that deep."""
     if child.n == inp.m - 1:
         return last_piece(child, inp, params, stats)
-    if params.endgame and child.n == inp.m - 2:
+    if params.last.endgame and child.n == inp.m - 2:
         return endgame(child, inp, params, stats)
     return None
-
-
-def beam_search(inp: Inputs, state: State, params: Params, stats: Stats, progress=None) -> State:
-    """Beam search of the construction tree (our extension): each level keeps
-    the `beam` best children of all states of the level above, ranked by the
-    voxels still to carry between the shapes (mismatch_count), then by F.
-    Depth-first search compares only siblings; this compares whole partial
-    designs, so branches whose remaining volumes drift apart are dropped."""
-    deadline = time.monotonic() + params.time_limit
-    best = state
-    level = [(state, (0,))]
-    while level:
-        kids = []
-        for node, path in level:
-            try:
-                children = expand(node, inp, params, _rng_for(params, path), stats, deadline)
-            except TimeLimit:
-                raise TimeLimit(best)
-            for idx, c in enumerate(children):
-                kids.append((c, path + (idx,)))
-        if not kids:
-            break
-        scored = []
-        for c, path in kids:
-            child = c.state
-            final = _complete(child, inp, params, stats, deadline, best)
-            if final is not None:
-                return final
-            if child.n == inp.m - 1:
-                continue
-            scored.append((mismatch_count(child, params), c.F, path, child))
-        scored.sort(key=lambda s: (s[0], s[1], s[2]))
-        level = [(st, path) for _, _, path, st in scored[: params.beam]]
-        stats.backtracks += max(0, len(scored) - params.beam)
-        if level and level[0][0].n > best.n:
-            best = level[0][0]
-            if progress:
-                progress(best.n, stats)
-        if time.monotonic() > deadline:
-            raise TimeLimit(best)
-    raise NoSolution(best)
 
 
 def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=None) -> State:
     """Depth-first search of the construction tree; returns a complete state
     (m pieces). Raises TimeLimit with the deepest partial state."""
-    if params.beam > 0:
-        return beam_search(inp, state, params, stats, progress)
-    deadline = time.monotonic() + params.time_limit
+    deadline = time.monotonic() + params.time_limit_s
     best = state
     # Each frame: (state, children list, next child index, path)
     try:
@@ -688,17 +576,10 @@ def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=Non
     except TimeLimit:
         raise TimeLimit(best)
     stack = [(state, root_children, 0, [0])]
-    since = 0
     while stack:
-        if params.restart_nodes > 0 and since >= params.restart_nodes and len(stack) > 1:
-            # our extension: a subtree that has not produced a deeper state in
-            # restart_nodes expansions is abandoned up to half its depth
-            del stack[max(1, len(stack) // 2):]
-            stats.backtracks += 1
-            since = 0
         node, kids, idx, path = stack.pop()
         if idx >= len(kids):
-            if not params.exact_first and _exact_applies(node, inp, params):
+            if _exact_applies(node, inp, params):
                 # the subtree below this node failed: finish it exactly
                 # instead (the tree's own puzzles, found first, delete less)
                 final = exact_end(node, inp, params, stats, deadline, best)
@@ -711,10 +592,9 @@ def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=Non
         cpath = path + [idx]
         if child.n > best.n:
             best = child
-            since = 0
         if progress:
             progress(child.n, stats)
-        final = _complete(child, inp, params, stats, deadline, best)
+        final = _complete(child, inp, params, stats)
         if final is not None:
             return final
         if child.n == inp.m - 1:
@@ -725,16 +605,6 @@ def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=Non
             grandkids = expand(child, inp, params, _rng_for(params, cpath), stats, deadline)
         except TimeLimit:
             raise TimeLimit(best)
-        since += 1
-        if not grandkids and params.backjump > 0:
-            # our extension: a dead end abandons the remaining siblings on
-            # `backjump` levels above it (they differ from it by a piece or
-            # two and mostly fail alike); the root frame is kept
-            for _ in range(params.backjump):
-                if len(stack) > 1:
-                    stack.pop()
-                    stats.backtracks += 1
-            continue
         stack.append((child, grandkids, 0, cpath))
     raise NoSolution(best)
 

@@ -28,8 +28,10 @@ import numpy as np
 from scipy import ndimage
 
 from dissect.core.blocking import blocking_graphs
+
+from .params import StabilizeParams
 from .coexpanding import Build
-from .formal_model import UNFIXABLE, Option, best_option, exact_option
+from .formal_model import Option, best_option
 from dissect.core.grid import DIR_VECTORS, FACE6, ahead, shift
 from .state import State, column_cost, columns, gather
 
@@ -52,20 +54,16 @@ def assembly_labels(state: State, build: Build, k: int) -> tuple[np.ndarray, int
     return g, i, r
 
 
-def analyse(state: State, build: Build, model: str = "formal") -> tuple[Option, Option, list[np.ndarray]]:
-    """Per model, the option with the fewest missing blocking directions:
-    `formal` = the paper's formal model (4.3), `exact` = the smallest set that
-    makes the intermediate assembly generalized interlocking."""
+def analyse(state: State, build: Build) -> tuple[Option, Option, list[np.ndarray]]:
+    """Per model, the option of the paper's formal model (4.3) with the fewest
+    missing blocking directions."""
     opts, graphs = [], []
     for k in (0, 1):
         g, i, r = assembly_labels(state, build, k)
         G = blocking_graphs(g, r)
-        if model == "exact":
-            opts.append(exact_option(G, i, build.dirs[k], r))
-        else:
-            dirs = {p.id: p.dirs[k] for p in state.pieces}
-            dirs[i] = build.dirs[k]
-            opts.append(best_option(G, i, dirs, r))
+        dirs = {p.id: p.dirs[k] for p in state.pieces}
+        dirs[i] = build.dirs[k]
+        opts.append(best_option(G, i, dirs, r))
         graphs.append(G)
     return opts[0], opts[1], graphs
 
@@ -110,11 +108,12 @@ def _path(dist: np.ndarray, target: np.ndarray, rng: np.random.Generator) -> lis
     return path[::-1]
 
 
-def coblocking(build: Build, missing: tuple, ao: tuple, notice: tuple, params, rng) -> Build | None:
+def coblocking(build: Build, missing: tuple, ao: tuple, notice: tuple, params: StabilizeParams,
+               omega: float, rng) -> Build | None:
     """The least-E co-blocking structure for the missing directions of both
     models, applied to a copy of `build` (None when no structure is found)."""
     T = build.T
-    radius = params.blockee_radius
+    radius = params.blockee_radius_voxels
     cnt0, dist0 = blockee_candidates(build, 0, missing[0], radius)
     cnt1, dist1 = blockee_candidates(build, 1, missing[1], radius)
     c0 = np.argwhere(cnt0 >= 0)
@@ -161,7 +160,7 @@ def coblocking(build: Build, missing: tuple, ao: tuple, notice: tuple, params, r
             continue
         path = np.array(_path(dist, b0, rng))
         col = columns(build.r[0], build.r[1], T, path, build.dirs[0])
-        e = float(column_cost(col, ao[0], ao[1], notice[0], notice[1], params.omega).sum())
+        e = float(column_cost(col, ao[0], ao[1], notice[0], notice[1], omega).sum())
         if e < best_e:
             cand = build.copy()
             cand.add_columns(col, np.arange(len(path)))
@@ -169,20 +168,20 @@ def coblocking(build: Build, missing: tuple, ao: tuple, notice: tuple, params, r
     return best
 
 
-def stabilize(state: State, build: Build, ao: tuple, notice: tuple, params, rng) -> tuple[Build, StabilizeResult]:
-    """Make P_i satisfy the formal model in both models (section 5.3)."""
+def stabilize(state: State, build: Build, ao: tuple, notice: tuple, params: StabilizeParams, omega: float,
+              rng) -> tuple[Build, StabilizeResult]:
+    """Make P_i satisfy the formal model in both models (section 5.3); omega
+    weighs the structures' E (eq. 5) as in co-expanding."""
     added = 0
     for _ in range(params.stabilize_rounds):
-        o0, o1, _ = analyse(state, build, params.model)
-        if o0.partner == UNFIXABLE or o1.partner == UNFIXABLE:
-            return build, StabilizeResult(False, (o0, o1), added, "violation not involving the piece")
+        o0, o1, _ = analyse(state, build)
         if not o0.missing and not o1.missing:
             return build, StabilizeResult(True, (o0, o1), added)
-        nxt = coblocking(build, (o0.missing, o1.missing), ao, notice, params, rng)
+        nxt = coblocking(build, (o0.missing, o1.missing), ao, notice, params, omega, rng)
         if nxt is None:
             return build, StabilizeResult(False, (o0, o1), added, "no co-blocking structure")
         build = nxt
         added += 1
-    o0, o1, _ = analyse(state, build, params.model)
-    ok = not o0.missing and not o1.missing and UNFIXABLE not in (o0.partner, o1.partner)
+    o0, o1, _ = analyse(state, build)
+    ok = not o0.missing and not o1.missing
     return build, StabilizeResult(ok, (o0, o1), added, "" if ok else "still missing blocking directions")

@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import KW_ONLY, asdict, dataclass, field
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -30,8 +31,10 @@ from dissect.core.errors import InputError
 from dissect.solver.design.designer import MIN_PIECE_VOXELS
 from dissect.core.grid import DIR_NAMES
 
-MODELS = ("generalized", "recursive")
-METHODS = ("auto", "exact", "tree")
+Model = Literal["generalized", "recursive"]
+Method = Literal["auto", "exact", "tree"]
+MODELS = get_args(Model)
+METHODS = get_args(Method)
 # Above this many voxels `auto` uses the tree for generalized interlocking
 # without --equal: measured on 5^3 (m = 8) and 6^3 (m = 10) cubes, the tree
 # finds puzzles in 20-30 s where the exact search found none in 90 s (its
@@ -40,17 +43,36 @@ EXACT_AUTO_MAX_VOXELS = 64
 EQUAL_FIRST_CONFLICTS = 200_000   # exact search without --equal: equal sizes first (about 30 s)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Request:
+    """What to cut: `pieces` pieces, all within one voxel of each other with
+    `equal`, interlocking by `model`, searched by `method`. The choices are
+    checked here; sizes against the shape by `check_request`."""
     pieces: int
+    _: KW_ONLY
     equal: bool = False
-    model: str = "generalized"
-    method: str = "auto"
+    model: Model = "generalized"
+    method: Method = "auto"
     seed: int = 0
-    time_limit: float = 600.0     # seconds
+    time_limit_s: float = 600.0
+
+    def __post_init__(self):
+        if self.model not in MODELS:
+            raise InputError(f"`model` {self.model!r}: use one of {', '.join(MODELS)}")
+        if self.method not in METHODS:
+            raise InputError(f"`method` {self.method!r}: use one of {', '.join(METHODS)}")
+        if self.method == "tree" and self.model == "recursive":
+            raise InputError("`method` tree builds generalized interlocking only (the construction tree "
+                             "checks generalized interlocking of each step); use `method` exact or auto "
+                             "for `model` recursive")
+        if not self.time_limit_s > 0:
+            raise InputError(f"`time_limit_s` {self.time_limit_s}: must be positive")
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """The `request` object of report.json."""
+        d = asdict(self)
+        d["time_limit"] = d.pop("time_limit_s")
+        return d
 
 
 @dataclass
@@ -66,40 +88,30 @@ class Result:
 
 
 def size_bounds(voxels: int, m: int, equal: bool) -> tuple[int, int]:
-    """Allowed piece sizes (voxels). --equal: all within one voxel, i.e.
+    """Allowed piece sizes (voxels). `equal`: all within one voxel, i.e.
     floor(V/m) .. ceil(V/m). Otherwise the solver's default band
     [0.6 M, 1.4 M] with M = V/m (solver.params)."""
     from dissect.solver.design.params import Params
     q, r = divmod(voxels, m)
     if equal:
         return q, q + (1 if r else 0)
-    p = Params()
+    p = Params().tree
     M = voxels / m
-    return max(1, math.ceil(p.size_min * M - 1e-9)), max(1, math.floor(p.size_max * M + 1e-9))
+    return max(1, math.ceil(p.size_min_m * M - 1e-9)), max(1, math.floor(p.size_max_m * M + 1e-9))
 
 
 def check_request(voxels: int, req: Request) -> None:
     """Bad requests exit 2 with one line (InputError)."""
     m = req.pieces
     if m < 2:
-        raise InputError(f"--pieces {m}: an interlocking puzzle needs at least 2 pieces")
+        raise InputError(f"`pieces` {m}: an interlocking puzzle needs at least 2 pieces")
     if voxels / m < MIN_PIECE_VOXELS:
-        raise InputError(f"--pieces {m} is too many for {voxels} voxels (at most {voxels // MIN_PIECE_VOXELS}, "
+        raise InputError(f"`pieces` {m} is too many for {voxels} voxels (at most {voxels // MIN_PIECE_VOXELS}, "
                          f"{MIN_PIECE_VOXELS} voxels a piece); use a larger shape or fewer pieces")
-    if req.model not in MODELS:
-        raise InputError(f"--model {req.model!r}: use one of {', '.join(MODELS)}")
-    if req.method not in METHODS:
-        raise InputError(f"--method {req.method!r}: use one of {', '.join(METHODS)}")
-    if req.method == "tree" and req.model == "recursive":
-        raise InputError("--method tree builds generalized interlocking only (the construction tree "
-                         "checks generalized interlocking of each step); use --method exact or auto "
-                         "for --model recursive")
-    if not req.time_limit > 0:
-        raise InputError(f"--time-limit {req.time_limit}: must be positive")
 
 
 def choose_method(voxels: int, req: Request) -> str:
-    """The method `auto` runs: exact for recursive interlocking, for --equal
+    """The method `auto` runs: exact for recursive interlocking, for `equal`
     and for small shapes (where it is measured to win); the tree otherwise."""
     if req.method != "auto":
         return req.method
@@ -141,7 +153,7 @@ def interlock(occ: np.ndarray, req: Request, progress=None) -> Result:
             if progress:
                 progress(f"backtracks {stats.backtracks} candidates {stats.candidates}", depth)
         try:
-            labels, dirs, stats = interlock_tree.solve(occ, req.pieces, lo, hi, req.seed, req.time_limit,
+            labels, dirs, stats = interlock_tree.solve(occ, req.pieces, lo, hi, req.seed, req.time_limit_s,
                                                        on_node)
         except interlock_tree.TreeFailure as exc:
             report["search"] = exc.stats
@@ -164,7 +176,7 @@ def _exact(occ, req: Request, lo: int, hi: int, voxels: int, on_chunk, report: d
     if not req.equal:
         qlo, qhi = size_bounds(voxels, req.pieces, True)
         try:
-            out = interlock_sat.solve(occ, req.pieces, qlo, qhi, req.model, req.seed, req.time_limit,
+            out = interlock_sat.solve(occ, req.pieces, qlo, qhi, req.model, req.seed, req.time_limit_s,
                                       on_chunk, max_conflicts=EQUAL_FIRST_CONFLICTS)
             report["stage"] = "equal sizes first"
             return out
@@ -173,7 +185,7 @@ def _exact(occ, req: Request, lo: int, hi: int, voxels: int, on_chunk, report: d
         except interlock_sat.Infeasible as exc:
             report["equal_first"] = dict(exc.stats.to_dict(), infeasible=True)
         report["stage"] = "whole size band"
-    left = req.time_limit - (time.perf_counter() - t0)
+    left = req.time_limit_s - (time.perf_counter() - t0)
     if left <= 0:
         from .exact import ExactStats, ExactTimeLimit
         raise ExactTimeLimit(ExactStats())
@@ -195,13 +207,13 @@ def failure_message(res: Result, req: Request) -> str:
     """One line saying why no puzzle was written and what to try."""
     what = f"{req.pieces} {req.model} interlocking pieces" + (" of equal size" if req.equal else "")
     if res.failure == "time":
-        return (f"no puzzle of {what} within --time-limit {req.time_limit:g} s ({res.method} search); "
-                "try a longer --time-limit, another --seed, fewer --pieces or without --equal")
+        return (f"no puzzle of {what} within `time_limit_s` {req.time_limit_s:g} s ({res.method} search); "
+                "try a longer `time_limit_s`, another `seed`, fewer `pieces` or without `equal`")
     if res.failure == "infeasible":
         return (f"no puzzle of {what} exists for this shape: the exact search proved it "
-                "(every cut was ruled out); use fewer --pieces, drop --equal or try --model generalized")
-    return (f"no puzzle of {what}: the construction tree was exhausted; try another --seed, "
-            "--method exact or fewer --pieces")
+                "(every cut was ruled out); use fewer `pieces`, drop `equal` or try `model` generalized")
+    return (f"no puzzle of {what}: the construction tree was exhausted; try another `seed`, "
+            "`method` exact or fewer `pieces`")
 
 
 def summary(report: dict) -> dict:

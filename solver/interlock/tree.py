@@ -37,12 +37,9 @@ def tree_params(m: int, voxels: int, lo: int, hi: int, seed: int, time_limit: fl
     and no deletions allowed (budgets of half a voxel of noticeability 1)."""
     M = voxels / m
     none = 0.5 / M   # below one voxel of noticeability 1
-    kw = dict(pieces=m, transform_rule="identity", seed=seed, time_limit=time_limit,
-              size_min=(lo - 0.5) / M, size_max=(hi + 0.5) / M,
-              valid_notice=none, clean_notice=none, last_notice=none, notice_ramp=0.0)
-    # the solver's parameters are being tuned: set only those it still has
-    fields = Params.__dataclass_fields__
-    return Params.default(**{k: v for k, v in kw.items() if k in fields})
+    return Params.default(pieces=m, seed=seed, time_limit_s=time_limit).but(
+        transform_rule="identity", size_min_m=(lo - 0.5) / M, size_max_m=(hi + 0.5) / M,
+        valid_notice_m=none, clean_notice_m=none, last_notice_m=none, notice_ramp=0.0)
 
 
 def _labels(state, m: int) -> np.ndarray:
