@@ -10,6 +10,7 @@ Usage: python bench/design_bench.py [--seeds 5] [--time-limit 60] [--jobs 2]
        [--pairs sofa-chair,torus-cube,...] [--write]
 Meshes come from ../shared/meshes (not shipped: several are not free to copy).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -33,18 +34,45 @@ PAIRS = {
     "sofa-chair": ("sofa.obj", "y", "chair.obj", "y", 20, 16, "10x9x8 - 8x8x12", 7.3 + 4.8),
     "torus-cube": ("torus.stl", "z", "cube.obj", "z", 14, 14, "13x15x13 - 8x8x8", 19.2 + 14.3),
     "bunny-cube": ("bunny.off", "y", "cube.obj", "z", 16, 19, "15x15x12 - 10x10x10", 10.7 + 18.2),
-    "stool-dinosaur": ("stool.obj", "y", "dinosaur_trex.obj", "y", 26, 15, "12x12x12 - 8x22x17", 30.1 + 23.1),
+    "stool-dinosaur": (
+        "stool.obj",
+        "y",
+        "dinosaur_trex.obj",
+        "y",
+        26,
+        15,
+        "12x12x12 - 8x22x17",
+        30.1 + 23.1,
+    ),
     "bowl-bottle": ("bowl.obj", "z", "bottle.obj", "y", 26, 21, "18x9x18 - 8x8x26", 160.8 + 34.9),
-    "duck-teapot": ("duck.glb", "y", "teapot.obj", "y", 27, 22, "27x13x17 - 16x17x19", 112.2 + 33.7),
-    "teapot-snail": ("teapot.obj", "y", "snail_capped.obj", "z", 29, 25, "25x13x16 - 29x11x14", 66.2 + 38.1),
+    "duck-teapot": (
+        "duck.glb",
+        "y",
+        "teapot.obj",
+        "y",
+        27,
+        22,
+        "27x13x17 - 16x17x19",
+        112.2 + 33.7,
+    ),
+    "teapot-snail": (
+        "teapot.obj",
+        "y",
+        "snail_capped.obj",
+        "z",
+        29,
+        25,
+        "25x13x16 - 29x11x14",
+        66.2 + 38.1,
+    ),
 }
 
 
 def run_one(name: str, seed: int, time_limit: float) -> dict:
     sys.path.insert(0, str(ROOT))
+    from dissect.core.puzzle import save
     from dissect.solver.design.designer import design_models
     from dissect.solver.design.params import Params
-    from dissect.core.puzzle import save
     from dissect.solver.voxelize import voxelize_pair
 
     a_file, up_a, b_file, up_b, res, m, _, _ = PAIRS[name]
@@ -55,24 +83,38 @@ def run_one(name: str, seed: int, time_limit: float) -> dict:
         best["depth"] = max(best["depth"], depth)
 
     t = time.perf_counter()
-    r = design_models(a, b, Params.default(pieces=m, seed=seed, time_limit_s=time_limit), progress=progress)
-    row = {"pair": name, "seed": seed, "seconds": round(time.perf_counter() - t, 1),
-           "dims": [list(a.occupancy.shape), list(b.occupancy.shape)], "voxels": [a.voxels, b.voxels],
-           "valid": r.puzzle is not None, "deepest": best["depth"], "pieces": m,
-           "failure": r.failure or None, "report": {k: r.report.get(k) for k in ("seconds", "piece_sizes", "appearance")}}
+    r = design_models(
+        a, b, Params.default(pieces=m, seed=seed, time_limit_s=time_limit), progress=progress
+    )
+    row = {
+        "pair": name,
+        "seed": seed,
+        "seconds": round(time.perf_counter() - t, 1),
+        "dims": [list(a.occupancy.shape), list(b.occupancy.shape)],
+        "voxels": [a.voxels, b.voxels],
+        "valid": r.puzzle is not None,
+        "deepest": best["depth"],
+        "pieces": m,
+        "failure": r.failure or None,
+        "report": {k: r.report.get(k) for k in ("seconds", "piece_sizes", "appearance")},
+    }
     if r.puzzle is not None and REFERENCE.exists():
         with tempfile.TemporaryDirectory() as d:
             p = Path(d) / "puzzle.json"
             save(r.puzzle, p)
-            ref = subprocess.run([sys.executable, str(REFERENCE), str(p)], capture_output=True, text=True)
+            ref = subprocess.run(
+                [sys.executable, str(REFERENCE), str(p)], capture_output=True, text=True
+            )
             row["reference_valid"] = ref.returncode == 0
     return row
 
 
 def table(rows: list[dict], seeds: int, time_limit: float) -> str:
-    out = [f"| pair | m | grids (ours) | valid / {seeds} seeds | deepest piece | holes after post-processing "
-           f"(share of boundary) | construction + post s | paper (res, min) |",
-           "|---|---:|---|---:|---:|---|---:|---|"]
+    out = [
+        f"| pair | m | grids (ours) | valid / {seeds} seeds | deepest piece | holes after post-processing "
+        f"(share of boundary) | construction + post s | paper (res, min) |",
+        "|---|---:|---|---:|---:|---|---:|---|",
+    ]
     for name in PAIRS:
         rs = [r for r in rows if r["pair"] == name]
         if not rs:
@@ -82,16 +124,24 @@ def table(rows: list[dict], seeds: int, time_limit: float) -> str:
         holes, secs = [], []
         for r in ok:
             ap = r["report"]["appearance"]
-            holes.append(max(100 * f["after_postprocess"]["deleted_boundary"] /
-                             max(1, f["after_postprocess"]["boundary_voxels"]) for f in ap))
+            holes.append(
+                max(
+                    100
+                    * f["after_postprocess"]["deleted_boundary"]
+                    / max(1, f["after_postprocess"]["boundary_voxels"])
+                    for f in ap
+                )
+            )
             secs.append(sum(r["report"]["seconds"].values()))
         dims = " - ".join("x".join(map(str, d)) for d in rs[0]["dims"])
         paper = PAIRS[name]
-        out.append(f"| {name} | {paper[5]} | {dims} ({rs[0]['voxels'][0]} vox) | {len(both)} | "
-                   f"{max(r['deepest'] for r in rs)} of {paper[5] - 1} | "
-                   f"{'max %.1f %%' % max(holes) if holes else '-'} | "
-                   f"{'median %.0f' % sorted(secs)[len(secs) // 2] if secs else f'> {time_limit:.0f} (limit)'} | "
-                   f"{paper[6]}, {paper[7]:.1f} |")
+        out.append(
+            f"| {name} | {paper[5]} | {dims} ({rs[0]['voxels'][0]} vox) | {len(both)} | "
+            f"{max(r['deepest'] for r in rs)} of {paper[5] - 1} | "
+            f"{'max %.1f %%' % max(holes) if holes else '-'} | "
+            f"{'median %.0f' % sorted(secs)[len(secs) // 2] if secs else f'> {time_limit:.0f} (limit)'} | "
+            f"{paper[6]}, {paper[7]:.1f} |"
+        )
     return "\n".join(out)
 
 
@@ -134,7 +184,11 @@ def main():
     ap.add_argument("--pairs", default=",".join(PAIRS))
     ap.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     ap.add_argument("--json", metavar="FILE", help="also write the raw rows")
-    ap.add_argument("--from-json", metavar="FILE", help="do not run: rebuild the table (and docs) from --json rows")
+    ap.add_argument(
+        "--from-json",
+        metavar="FILE",
+        help="do not run: rebuild the table (and docs) from --json rows",
+    )
     a = ap.parse_args()
     if a.from_json:
         rows = json.loads(Path(a.from_json).read_text())
@@ -144,28 +198,44 @@ def main():
         names = [n for n in a.pairs.split(",") if n]
         jobs = [(n, s) for n in names for s in range(a.seeds)]
         with ProcessPoolExecutor(a.jobs) as ex:
-            rows = list(ex.map(run_one, [j[0] for j in jobs], [j[1] for j in jobs], [a.time_limit] * len(jobs)))
+            rows = list(
+                ex.map(
+                    run_one, [j[0] for j in jobs], [j[1] for j in jobs], [a.time_limit] * len(jobs)
+                )
+            )
     text = table(rows, a.seeds, a.time_limit)
     print(text)
     if a.json:
         Path(a.json).write_text(json.dumps(rows, indent=1))
     if a.write:
         doc = ROOT / "docs" / "benchmarks.md"
-        head = (f"## Designer on the paper's pairs — `bench/design_bench.py` ({date.today()})\n\n"
-                f"{a.seeds} seeds per pair, {a.time_limit:.0f} s time limit each, {a.jobs} jobs on "
-                f"{platform.machine()} (2 cores). 'valid' counts puzzles accepted by both checkers.\n\n")
+        head = (
+            f"## Designer on the paper's pairs — `bench/design_bench.py` ({date.today()})\n\n"
+            f"{a.seeds} seeds per pair, {a.time_limit:.0f} s time limit each, {a.jobs} jobs on "
+            f"{platform.machine()} (2 cores). 'valid' counts puzzles accepted by both checkers.\n\n"
+        )
         reach = [100 * r["deepest"] / (r["pieces"] - 1) for r in rows]
         best = {}
         for r, x in zip(rows, reach):
             best[r["pair"]] = max(best.get(r["pair"], 0), x)
-        section = head + text + "\n\n" + TARGETS.format(
-            valid=sum(r["valid"] for r in rows), runs=len(rows), limit=a.time_limit,
-            lo=min(best.values()), hi=max(best.values())) + "\n"
+        section = (
+            head
+            + text
+            + "\n\n"
+            + TARGETS.format(
+                valid=sum(r["valid"] for r in rows),
+                runs=len(rows),
+                limit=a.time_limit,
+                lo=min(best.values()),
+                hi=max(best.values()),
+            )
+            + "\n"
+        )
         s = doc.read_text()
         start = s.find("## Designer on the paper's pairs")
         if start >= 0:
             end = s.find("\n## ", start + 5)
-            s = s[:start] + section + (s[end + 1:] if end >= 0 else "")
+            s = s[:start] + section + (s[end + 1 :] if end >= 0 else "")
         else:
             s = s.rstrip() + "\n\n" + section
         doc.write_text(s)

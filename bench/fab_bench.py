@@ -8,6 +8,7 @@ Without a puzzle it fabricates a procedural one: a 10 x 10 x 10 cube cut into
 pieces to interlock. Prints one line per run and the median, with the time
 of each stage (solids and orientation, labels, checks, slicing).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,7 +32,7 @@ def random_partition(shape=(10, 10, 10), pieces: int = 25, seed: int = 0) -> np.
     rng = np.random.default_rng(seed)
     mask = np.ones(shape, bool) if isinstance(shape, tuple) else np.asarray(shape, bool)
     dims = mask.shape
-    grid = np.where(mask, 0, -1).astype(np.int32)   # -1: not part of the body
+    grid = np.where(mask, 0, -1).astype(np.int32)  # -1: not part of the body
     cells = np.argwhere(mask)
     for pid, c in enumerate(cells[rng.choice(len(cells), pieces, replace=False)], start=1):
         grid[tuple(c)] = pid
@@ -57,6 +58,7 @@ def random_partition(shape=(10, 10, 10), pieces: int = 25, seed: int = 0) -> np.
 
 def default_puzzle():
     from dissect.core.samples import make_puzzle
+
     return make_puzzle(random_partition(), None, "cube25", forms=2, voxel_size_mm=10.0)
 
 
@@ -69,8 +71,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-gcode", action="store_true", help="skip slicing")
     args = ap.parse_args(argv)
 
-    from dissect.fab.pipeline import run_fab
     from dissect.core.puzzle import load
+    from dissect.fab.pipeline import run_fab
 
     puzzle = load(args.puzzle) if args.puzzle else default_puzzle()
     times = []
@@ -85,19 +87,29 @@ def main(argv=None) -> int:
 
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            man = run_fab(puzzle, args.printer, Path(tmp) / "out", voxel_size_mm=args.voxel_size,
-                          progress=progress, gcode=not args.no_gcode)
+            man = run_fab(
+                puzzle,
+                args.printer,
+                Path(tmp) / "out",
+                voxel_size_mm=args.voxel_size,
+                progress=progress,
+                gcode=not args.no_gcode,
+            )
             dt = time.perf_counter() - t0
         times.append(dt)
         by = {}
         for name, t in stages:
             by[name] = by.get(name, 0.0) + t
         t = man["totals"]
-        print(f"run {r + 1}: {dt:.2f} s  pieces {t['pieces']}  plates {t['plates']}  "
-              f"print time {t['print_time']}  filament {t['filament_g']} g  | "
-              + ", ".join(f"{k} {v:.2f} s" for k, v in by.items()))
+        print(
+            f"run {r + 1}: {dt:.2f} s  pieces {t['pieces']}  plates {t['plates']}  "
+            f"print time {t['print_time']}  filament {t['filament_g']} g  | "
+            + ", ".join(f"{k} {v:.2f} s" for k, v in by.items())
+        )
     med = statistics.median(times)
-    print(f"median {med:.2f} s over {len(times)} runs (target <= 60 s): {'met' if med <= 60 else 'MISSED'}")
+    print(
+        f"median {med:.2f} s over {len(times)} runs (target <= 60 s): {'met' if med <= 60 else 'MISSED'}"
+    )
     return 0 if med <= 60 else 1
 
 

@@ -14,6 +14,7 @@ are not run for it (marked "not run").
     python bench/interlock_cube.py --json results.json  # raw runs
     python bench/interlock_cube.py --from-json results.json --write   # docs from saved runs
 """
+
 from __future__ import annotations
 
 import argparse
@@ -28,9 +29,9 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
+from dissect.core.verify import verify  # noqa: E402
 from dissect.solver.interlock.search import Request, interlock, to_puzzle  # noqa: E402
 from dissect.solver.interlock.shape import primitive  # noqa: E402
-from dissect.core.verify import verify  # noqa: E402
 
 HEADING = "## Interlocking 4x4x4 cube (paper Figure 16) — `bench/interlock_cube.py`"
 # Tang et al. 2019, section 6 / Figure 16: results found within 48 hours
@@ -44,15 +45,30 @@ def run_one(shape, m: int, model: str, method: str, seed: int, limit: float) -> 
     t = time.perf_counter()
     res = interlock(shape.occupancy, req)
     sec = time.perf_counter() - t
-    row = {"m": m, "model": model, "method": res.method, "seed": seed, "seconds": round(sec, 2),
-           "found": res.labels is not None, "failure": res.failure or None}
+    row = {
+        "m": m,
+        "model": model,
+        "method": res.method,
+        "seed": seed,
+        "seconds": round(sec, 2),
+        "found": res.labels is not None,
+        "failure": res.failure or None,
+    }
     if res.labels is not None:
         rep = verify(to_puzzle(shape, res.labels, res.directions, 8.0, {}))
         fr = rep["forms"][0]
         sizes = np.bincount(res.labels.ravel())[1:]
-        row.update(valid=rep["valid"], recursive=fr["recursive_interlocking"]["interlocking"],
-                   key=fr["conventional_interlocking"]["key"], sizes=[int(sizes.min()), int(sizes.max())])
-        ok = rep["valid"] and sizes.max() - sizes.min() <= 1 and (model != "recursive" or row["recursive"])
+        row.update(
+            valid=rep["valid"],
+            recursive=fr["recursive_interlocking"]["interlocking"],
+            key=fr["conventional_interlocking"]["key"],
+            sizes=[int(sizes.min()), int(sizes.max())],
+        )
+        ok = (
+            rep["valid"]
+            and sizes.max() - sizes.min() <= 1
+            and (model != "recursive" or row["recursive"])
+        )
         row["found"] = bool(ok)
     return row
 
@@ -70,14 +86,19 @@ def cell(rows: list[dict]) -> str:
 def table(runs: list[dict], ms, seeds: int, limit: float, tree_limit: float) -> str:
     def pick(model, method, m):
         return [r for r in runs if r["model"] == model and r["method"] == method and r["m"] == m]
-    lines = ["| m | generalized, exact | recursive, exact | generalized, tree | paper (48 h) | DESIA |",
-             "|---:|---|---|---|---|---|"]
+
+    lines = [
+        "| m | generalized, exact | recursive, exact | generalized, tree | paper (48 h) | DESIA |",
+        "|---:|---|---|---|---|---|",
+    ]
     for m in ms:
         paper = ", ".join(k for k in ("generalized", "recursive") if m in PAPER[k]) or "none"
         if m > 10:
             paper = "not tried"
-        lines.append(f"| {m} | {cell(pick('generalized', 'exact', m))} | {cell(pick('recursive', 'exact', m))} "
-                     f"| {cell(pick('generalized', 'tree', m))} | {paper} | {DESIA.get(m, '—' if m < 10 else 'none')} |")
+        lines.append(
+            f"| {m} | {cell(pick('generalized', 'exact', m))} | {cell(pick('recursive', 'exact', m))} "
+            f"| {cell(pick('generalized', 'tree', m))} | {paper} | {DESIA.get(m, '—' if m < 10 else 'none')} |"
+        )
     return "\n".join(lines)
 
 
@@ -94,9 +115,14 @@ def main(argv=None) -> int:
     ap.add_argument("--tree-time-limit", type=float, default=60.0, help="seconds per tree run")
     ap.add_argument("--no-tree", action="store_true", help="skip the construction-tree rows")
     ap.add_argument("--json", metavar="PATH", help="write the raw runs as JSON")
-    ap.add_argument("--write", action="store_true", help="replace our section of docs/benchmarks.md")
-    ap.add_argument("--from-json", metavar="PATH",
-                    help="do not run: rebuild the table (and with --write the docs) from a --json file")
+    ap.add_argument(
+        "--write", action="store_true", help="replace our section of docs/benchmarks.md"
+    )
+    ap.add_argument(
+        "--from-json",
+        metavar="PATH",
+        help="do not run: rebuild the table (and with --write the docs) from a --json file",
+    )
     args = ap.parse_args(argv)
     lo, _, hi = args.m.partition("-")
     ms = list(range(int(lo), int(hi or lo) + 1))
@@ -120,7 +146,7 @@ def main(argv=None) -> int:
                 print(json.dumps(r), file=sys.stderr, flush=True)
             runs.extend(rows)
             if not any(r["found"] for r in rows):
-                break   # larger m are harder still: not run
+                break  # larger m are harder still: not run
     total = time.perf_counter() - t0
     text = table(runs, ms, args.seeds, args.time_limit, args.tree_time_limit)
     print(text)
@@ -133,7 +159,10 @@ def main(argv=None) -> int:
 
 def write_docs(text: str, runs, args, total: float) -> None:
     date = time.strftime("%Y-%m-%d")
-    lg = {k: largest(runs, *k) for k in (("generalized", "exact"), ("recursive", "exact"), ("generalized", "tree"))}
+    lg = {
+        k: largest(runs, *k)
+        for k in (("generalized", "exact"), ("recursive", "exact"), ("generalized", "tree"))
+    }
     body = f"""{HEADING} ({date})
 
 Each cell: runs that found a valid puzzle out of {args.seeds} seeds, and the median seconds
@@ -145,8 +174,8 @@ work during the run (load average about 3-4), so seconds are pessimistic.
 
 {text}
 
-Largest m found here: generalized {lg[('generalized', 'exact')]} (exact), recursive
-{lg[('recursive', 'exact')]} (exact), generalized {lg[('generalized', 'tree')]} (the paper's
+Largest m found here: generalized {lg[("generalized", "exact")]} (exact), recursive
+{lg[("recursive", "exact")]} (exact), generalized {lg[("generalized", "tree")]} (the paper's
 construction tree through `solver.search`). Paper: generalized up to m = 10 and recursive up to
 m = 8 within 48 h each (Figure 16; m = 6..10 tried). DESIA (Wang, Song, Pauly 2018,
 conventional interlocking): 7 / 8 / 9 parts in 0.3 s / 12 s / 1.13 h, no more than 9. Total
@@ -157,7 +186,7 @@ benchmark time {total / 60:.0f} min. Method and encoding: docs/interlock.md.
     start = doc.find(HEADING)
     if start >= 0:
         end = doc.find("\n## ", start + len(HEADING))
-        doc = doc[:start] + body + ("\n" + doc[end + 1:] if end >= 0 else "")
+        doc = doc[:start] + body + ("\n" + doc[end + 1 :] if end >= 0 else "")
     else:
         doc = doc.rstrip("\n") + "\n\n" + body
     path.write_text(doc)

@@ -7,6 +7,7 @@ the box rotated; not interlocking). Pass a puzzle.json to time a real one.
 Usage: python bench/manual_bench.py [PUZZLE.json] [--size 12] [--repeat 3] [--gif]
 Prints the timings and a markdown row for docs/benchmarks.md.
 """
+
 import argparse
 import platform
 import tempfile
@@ -15,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from dissect.core.puzzle import load
 from dissect.manual import write_manual
 from dissect.manual.samples import peeled
-from dissect.core.puzzle import load
 
 
 def main():
@@ -40,13 +41,19 @@ def main():
             t = time.perf_counter()
             res = write_manual(puzzle, Path(d) / "manual", gif=a.gif)
             times.append(time.perf_counter() - t)
-            size_mb = sum(f.stat().st_size for f in (Path(d) / "manual").rglob("*") if f.is_file()) / 1e6
+            size_mb = (
+                sum(f.stat().st_size for f in (Path(d) / "manual").rglob("*") if f.is_file()) / 1e6
+            )
     med = float(np.median(times))
-    print(f"{n} pieces, {len(puzzle.forms)} forms ({what}): {res['pages']} pages, {len(res['steps'])} steps, "
-          f"{size_mb:.1f} MB; median {med:.1f} s of {a.repeat} (min {min(times):.1f} s) "
-          f"on {platform.processor() or platform.machine()}")
-    print(f"| manual{' + gif' if a.gif else ''} | {n} pieces, {len(puzzle.forms)} forms, {what}, "
-          f"{res['pages']} pages | {med:.1f} s | <= 60 s | {'met' if med <= 60 else 'missed'} |")
+    print(
+        f"{n} pieces, {len(puzzle.forms)} forms ({what}): {res['pages']} pages, {len(res['steps'])} steps, "
+        f"{size_mb:.1f} MB; median {med:.1f} s of {a.repeat} (min {min(times):.1f} s) "
+        f"on {platform.processor() or platform.machine()}"
+    )
+    print(
+        f"| manual{' + gif' if a.gif else ''} | {n} pieces, {len(puzzle.forms)} forms, {what}, "
+        f"{res['pages']} pages | {med:.1f} s | <= 60 s | {'met' if med <= 60 else 'missed'} |"
+    )
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ voxels, generalized interlocking; checked with solver.verify).
 Usage: python bench/sim_bench.py [PUZZLE.json] [--form NAME] [--drops 8]
 Prints a per-test table and a markdown row for docs/benchmarks.md.
 """
+
 import argparse
 import os
 import platform
@@ -34,14 +35,16 @@ def compartment_box(ny: int = 2, nz: int = 2, nx: int = 2) -> np.ndarray:
         for iz in range(nz):
             for ix in range(nx):
                 x0, y0, z0 = 1 + 6 * ix, 1 + 7 * iy, 1 + 7 * iz
-                g[x0:x0 + 6, y0:y0 + 6, z0:z0 + 6] = cup + (pid - 1)
+                g[x0 : x0 + 6, y0 : y0 + 6, z0 : z0 + 6] = cup + (pid - 1)
                 pid += 3
     return g
 
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("puzzle", nargs="?", help="puzzle.json (default: the procedural 25-piece puzzle)")
+    ap.add_argument(
+        "puzzle", nargs="?", help="puzzle.json (default: the procedural 25-piece puzzle)"
+    )
     ap.add_argument("--form", default=None, help="form name (default: the first)")
     ap.add_argument("--drops", type=int, default=8)
     a = ap.parse_args()
@@ -63,14 +66,20 @@ def main():
     load1 = os.getloadavg()[0]
     f = rep["forms"][0]
     for t in f["tests"]:
-        print(f"  {t['test']:15s} {'pass' if t['pass'] else 'FAIL'} {t['max_displacement_voxels']:6.3f} voxel "
-              f"{t['stopped']:8s} {t['simulated_s']:.2f} s simulated")
+        print(
+            f"  {t['test']:15s} {'pass' if t['pass'] else 'FAIL'} {t['max_displacement_voxels']:6.3f} voxel "
+            f"{t['stopped']:8s} {t['simulated_s']:.2f} s simulated"
+        )
     sim_s = sum(t["simulated_s"] for t in f["tests"])
-    print(f"{what}: {f['pieces']} pieces, {nvox} voxels, {len(f['tests'])} tests, {sim_s:.1f} s simulated; "
-          f"steady={f['steady']} hard_floor_steady={f['hard_floor_steady']}; CPU {cpu:.1f} s, wall {wall:.1f} s "
-          f"(load average {load0:.1f} -> {load1:.1f}) on {platform.processor() or platform.machine()}")
-    print(f"| sim, defaults (6 shakes + {a.drops} x 2 drops) | {f['pieces']} pieces, {nvox} voxels | "
-          f"{cpu:.1f} s CPU | <= 60 s | {'met' if cpu <= 60 else 'missed'} |")
+    print(
+        f"{what}: {f['pieces']} pieces, {nvox} voxels, {len(f['tests'])} tests, {sim_s:.1f} s simulated; "
+        f"steady={f['steady']} hard_floor_steady={f['hard_floor_steady']}; CPU {cpu:.1f} s, wall {wall:.1f} s "
+        f"(load average {load0:.1f} -> {load1:.1f}) on {platform.processor() or platform.machine()}"
+    )
+    print(
+        f"| sim, defaults (6 shakes + {a.drops} x 2 drops) | {f['pieces']} pieces, {nvox} voxels | "
+        f"{cpu:.1f} s CPU | <= 60 s | {'met' if cpu <= 60 else 'missed'} |"
+    )
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ The meshes are procedural (a torus and a squashed UV sphere), so the benchmark
 runs from a clean clone. Usage: python bench/voxelize_bench.py [--repeat 3]
 Prints a markdown row for docs/benchmarks.md.
 """
+
 import argparse
 import platform
 import tempfile
@@ -17,7 +18,9 @@ from dissect.solver.voxelize import voxelize_pair
 
 
 def meshes(tmp: Path):
-    torus = trimesh.creation.torus(major_radius=1.0, minor_radius=0.35, major_sections=150, minor_sections=100)
+    torus = trimesh.creation.torus(
+        major_radius=1.0, minor_radius=0.35, major_sections=150, minor_sections=100
+    )
     blob = trimesh.creation.uv_sphere(radius=1.0, count=[87, 87])
     blob.apply_scale((1.4, 1.0, 0.7))
     pa, pb = tmp / "torus30k.stl", tmp / "blob30k.ply"
@@ -39,11 +42,15 @@ def main():
             ma, mb, params = voxelize_pair(pa, pb, a.resolution)
             times.append(time.perf_counter() - t)
     med = float(np.median(times))
-    print(f"triangles {fa} + {fb}, N = {a.resolution}: voxels {ma.voxels} / {mb.voxels} "
-          f"(difference {100 * params['count_difference']:.2f} %), median {med:.2f} s of {a.repeat} "
-          f"(min {min(times):.2f} s) on {platform.processor() or platform.machine()}")
-    print(f"| voxelize pair | {fa} + {fb} triangles, N = {a.resolution} | {med:.2f} s | <= 5 s | "
-          f"{'met' if med <= 5 else 'missed'} |")
+    print(
+        f"triangles {fa} + {fb}, N = {a.resolution}: voxels {ma.voxels} / {mb.voxels} "
+        f"(difference {100 * params['count_difference']:.2f} %), median {med:.2f} s of {a.repeat} "
+        f"(min {min(times):.2f} s) on {platform.processor() or platform.machine()}"
+    )
+    print(
+        f"| voxelize pair | {fa} + {fb} triangles, N = {a.resolution} | {med:.2f} s | <= 5 s | "
+        f"{'met' if med <= 5 else 'missed'} |"
+    )
 
 
 if __name__ == "__main__":

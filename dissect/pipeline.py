@@ -8,6 +8,7 @@ Ctrl-C never leaves a half-written file. When the design replaces the
 puzzle.json of an earlier build in the same directory, that build's fab/,
 sim/, sim.json and manual/ are removed first: they belong to the old puzzle.
 """
+
 from __future__ import annotations
 
 import time
@@ -36,6 +37,7 @@ class BuildParams:
     resolution and up axes), and the print job's (printer profile, voxel
     edge, clearance; None: the profile's), and whether the manual animates
     the reconfiguration."""
+
     design: Params
     printer: str
     resolution: int = 16
@@ -63,10 +65,11 @@ def _bar(stage: str, quiet: bool) -> tuple[Progress, callable]:
     def cb(done, total, note=""):
         bar.total = total
         bar.update(done, note=note)
+
     return bar, cb
 
 
-DOWNSTREAM = ("fab", "sim", "sim.json", "manual")   # what the stages after design write into DIR
+DOWNSTREAM = ("fab", "sim", "sim.json", "manual")  # what the stages after design write into DIR
 
 
 def _drop_downstream(out: Path) -> None:
@@ -74,6 +77,7 @@ def _drop_downstream(out: Path) -> None:
     new design has replaced its puzzle.json: they describe another puzzle,
     and a later stage that fails must not leave them beside the new one."""
     from dissect.core.io import remove_path
+
     for name in DOWNSTREAM:
         remove_path(out / name)
 
@@ -91,7 +95,7 @@ def build(mesh_a, mesh_b, params: BuildParams, out_dir, *, quiet: bool = False) 
 
     out = Path(out_dir)
     bp, dp = params, params.design
-    load_printer(bp.printer)       # an unknown printer fails now, not after the design
+    load_printer(bp.printer)  # an unknown printer fails now, not after the design
     res = BuildResult()
 
     def timed(stage, fn):
@@ -107,15 +111,31 @@ def build(mesh_a, mesh_b, params: BuildParams, out_dir, *, quiet: bool = False) 
 
     before = (out / "puzzle.json").read_bytes() if (out / "puzzle.json").is_file() else None
     bar, cb = _bar("design", quiet)
-    d = timed("design", lambda: run_design(mesh_a, mesh_b, dp, resolution=bp.resolution, up_a=bp.up_a,
-                                           up_b=bp.up_b, voxel_size_mm=bp.voxel_size_mm, out_dir=out,
-                                           quiet=True, progress=cb))
+    d = timed(
+        "design",
+        lambda: run_design(
+            mesh_a,
+            mesh_b,
+            dp,
+            resolution=bp.resolution,
+            up_a=bp.up_a,
+            up_b=bp.up_b,
+            voxel_size_mm=bp.voxel_size_mm,
+            out_dir=out,
+            quiet=True,
+            progress=cb,
+        ),
+    )
     bar.close()
     res.report = d.report
     if d.puzzle is None:
-        raise StageFailure("design", f"no puzzle ({d.failure}); try more `pieces`, a higher "
-                           "`resolution`, another `seed` or a longer `time_limit_s` "
-                           f"(partial result in {out}/partial/)", 1)
+        raise StageFailure(
+            "design",
+            f"no puzzle ({d.failure}); try more `pieces`, a higher "
+            "`resolution`, another `seed` or a longer `time_limit_s` "
+            f"(partial result in {out}/partial/)",
+            1,
+        )
     res.puzzle = d.puzzle
     if before is not None and (out / "puzzle.json").read_bytes() != before:
         _drop_downstream(out)
@@ -125,8 +145,17 @@ def build(mesh_a, mesh_b, params: BuildParams, out_dir, *, quiet: bool = False) 
         raise StageFailure("verify", "the designed puzzle is invalid: " + rep["reasons"][0], 1)
 
     bar, cb = _bar("fab", quiet)
-    res.manifest = timed("fab", lambda: run_fab(d.puzzle, bp.printer, out / "fab", voxel_size_mm=bp.voxel_size_mm,
-                                                clearance_mm=bp.clearance_mm, progress=cb))
+    res.manifest = timed(
+        "fab",
+        lambda: run_fab(
+            d.puzzle,
+            bp.printer,
+            out / "fab",
+            voxel_size_mm=bp.voxel_size_mm,
+            clearance_mm=bp.clearance_mm,
+            progress=cb,
+        ),
+    )
     bar.close()
 
     bar, cb = _bar("sim", quiet)
@@ -136,16 +165,30 @@ def build(mesh_a, mesh_b, params: BuildParams, out_dir, *, quiet: bool = False) 
             report = simulate(d.puzzle, seed=dp.seed, progress=cb, out_dir=tmp)
         write_json_atomic(out / "sim.json", report)
         return report
+
     res.sim = timed("sim", run_sim)
     bar.close()
     if not res.sim["steady"]:
         bad = [f for f in res.sim["forms"] if not f["steady"]]
         what = "; ".join(f"{f['name']}: {(f.get('failures') or ['not steady'])[0]}" for f in bad)
-        raise StageFailure("sim", f"not steady ({what}); the puzzle is generalized interlocking but the "
-                           "fit may be too loose: see docs/sim.md, or design again with another `seed`", 1)
+        raise StageFailure(
+            "sim",
+            f"not steady ({what}); the puzzle is generalized interlocking but the "
+            "fit may be too loose: see docs/sim.md, or design again with another `seed`",
+            1,
+        )
 
     bar, cb = _bar("manual", quiet)
-    res.manual = timed("manual", lambda: write_manual(d.puzzle, out / "manual", fab_dir=out / "fab",
-                                                      sim_report=res.sim, gif=bp.gif, progress=cb))
+    res.manual = timed(
+        "manual",
+        lambda: write_manual(
+            d.puzzle,
+            out / "manual",
+            fab_dir=out / "fab",
+            sim_report=res.sim,
+            gif=bp.gif,
+            progress=cb,
+        ),
+    )
     bar.close()
     return res

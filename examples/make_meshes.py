@@ -6,6 +6,7 @@
 - box.stl:     a 40 x 40 x 60 mm box (the same volume)
 - brick_a.stl: a 60 x 40 x 40 mm brick (the same volume)
 """
+
 from pathlib import Path
 
 import trimesh

@@ -8,6 +8,7 @@ the grid. Used to choose label faces (a face hidden in every form is never
 seen once assembled) and to measure the wall behind a face.
 Units: voxels, except `wall_mm`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -21,10 +22,10 @@ from .solid import occupancy
 
 @dataclass
 class FaceSet:
-    voxel: np.ndarray          # (n, 3) int, local voxel of each face
-    direction: np.ndarray      # (n,) int, outward direction index
+    voxel: np.ndarray  # (n, 3) int, local voxel of each face
+    direction: np.ndarray  # (n,) int, outward direction index
     exposed_forms: np.ndarray  # (n,) int, number of forms in which the face is exposed
-    wall_mm: np.ndarray        # (n,) float, material behind the face along -direction (after the inset)
+    wall_mm: np.ndarray  # (n,) float, material behind the face along -direction (after the inset)
 
     @property
     def hidden(self) -> np.ndarray:
@@ -40,7 +41,9 @@ def boundary_faces(voxels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     occ = occupancy(voxels)
     vox, dirs = [], []
     for d in range(6):
-        nb = np.roll(occ, -DIR_VECTORS[d], axis=(0, 1, 2))  # nb[p] = occ[p + d]; the pad absorbs the wrap
+        nb = np.roll(
+            occ, -DIR_VECTORS[d], axis=(0, 1, 2)
+        )  # nb[p] = occ[p + d]; the pad absorbs the wrap
         idx = np.argwhere(occ & ~nb)
         vox.append(idx - 1)
         dirs.append(np.full(len(idx), d))

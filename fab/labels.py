@@ -13,6 +13,7 @@ Ids that read as another id when turned upside down (6, 9, 16, 61, ...) get
 a trailing dot, the usual way of telling 6 from 9 on dice and pool balls.
 Coordinates: piece-local millimetres (see fab.solid).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,9 +25,9 @@ from dissect.core.grid import DIR_NAMES, DIR_VECTORS
 from .solid import SolidMesh, from_manifold, to_manifold
 
 DEFAULT_DEPTH_MM = 0.6
-FILL = 0.72           # the text's bounding box fills at most this share of the flat square
-OVERSHOOT = 0.5       # the cutter rises this far (mm) above the face, so no coplanar cut
-MIN_DEPTH_MM = 0.2    # shallower than this an engraving does not print; no label then
+FILL = 0.72  # the text's bounding box fills at most this share of the flat square
+OVERSHOOT = 0.5  # the cutter rises this far (mm) above the face, so no coplanar cut
+MIN_DEPTH_MM = 0.2  # shallower than this an engraving does not print; no label then
 
 _UPSIDE_DOWN = {"0": "0", "1": "1", "6": "9", "8": "8", "9": "6"}
 
@@ -45,11 +46,12 @@ def label_text(pid: int) -> str:
 @dataclass
 class LabelPlacement:
     """Where a label goes, in piece-local coordinates."""
+
     text: str
-    kind: str               # "hidden" | "bed" | "exterior"
-    voxel: tuple            # local voxel (x, y, z)
-    direction: int          # outward face direction index (DIR_NAMES)
-    up: int                 # direction index of the text's up (DIR_NAMES), perpendicular to `direction`
+    kind: str  # "hidden" | "bed" | "exterior"
+    voxel: tuple  # local voxel (x, y, z)
+    direction: int  # outward face direction index (DIR_NAMES)
+    up: int  # direction index of the text's up (DIR_NAMES), perpendicular to `direction`
     depth_mm: float
     height_mm: float = 0.0  # text height, filled in by `engrave`
     width_mm: float = 0.0
@@ -64,9 +66,15 @@ class LabelPlacement:
         return centre, right, up, n
 
     def to_dict(self) -> dict:
-        return {"text": self.text, "kind": self.kind, "voxel": [int(c) for c in self.voxel],
-                "direction": DIR_NAMES[self.direction], "up": DIR_NAMES[self.up],
-                "depth_mm": round(self.depth_mm, 3), "height_mm": round(self.height_mm, 3)}
+        return {
+            "text": self.text,
+            "kind": self.kind,
+            "voxel": [int(c) for c in self.voxel],
+            "direction": DIR_NAMES[self.direction],
+            "up": DIR_NAMES[self.up],
+            "depth_mm": round(self.depth_mm, 3),
+            "height_mm": round(self.height_mm, 3),
+        }
 
 
 def up_direction(face_dir_print: int) -> int:
@@ -81,6 +89,7 @@ class TextCutter:
     def __init__(self, font_path=None):
         if font_path is None:
             from dissect.render.draw import font_path as _fp
+
             font_path = _fp()
         self.font_path = str(font_path)
         self._unit: dict[str, SolidMesh] = {}
@@ -90,8 +99,21 @@ class TextCutter:
         origin in x and y, z from 0 to 1 (mm; fontsize 10)."""
         if text not in self._unit:
             import cadquery as cq
-            shape = cq.Workplane("XY").text(text, 10.0, 1.0, fontPath=self.font_path, kind="regular",
-                                            halign="center", valign="center", combine=False).val()
+
+            shape = (
+                cq.Workplane("XY")
+                .text(
+                    text,
+                    10.0,
+                    1.0,
+                    fontPath=self.font_path,
+                    kind="regular",
+                    halign="center",
+                    valign="center",
+                    combine=False,
+                )
+                .val()
+            )
             verts, tris = shape.tessellate(0.005, 0.2)
             v = np.array([(p.x, p.y, p.z) for p in verts], dtype=float)
             f = np.asarray(tris, dtype=np.int64)
@@ -99,11 +121,14 @@ class TextCutter:
             v[:, :2] -= (lo[:2] + hi[:2]) / 2
             # welding: OpenCascade tessellates each face separately
             import manifold3d as m3
+
             mesh = m3.Mesh64(vert_properties=v, tri_verts=f.astype(np.uint32))
             mesh.merge()
             m = m3.Manifold(mesh)
             if m.status() != m3.Error.NoError:
-                raise RuntimeError(f"the outline of text {text!r} is not a closed solid ({m.status()})")
+                raise RuntimeError(
+                    f"the outline of text {text!r} is not a closed solid ({m.status()})"
+                )
             self._unit[text] = from_manifold(m)
         return self._unit[text]
 
@@ -120,7 +145,7 @@ class TextCutter:
         v = unit.vertices * np.array([k, k, label.depth_mm + OVERSHOOT])
         v[:, 2] -= label.depth_mm
         centre, right, up, n = label.frame(voxel_size_mm, inset_mm)
-        frame = np.stack([right, up, n], 1)    # columns: text x, y, z in piece coordinates
+        frame = np.stack([right, up, n], 1)  # columns: text x, y, z in piece coordinates
         return SolidMesh(v @ frame.T + centre, unit.faces.copy())
 
 

@@ -2,6 +2,7 @@
 section "fab output". Plain dicts of rounded numbers, so the same inputs give
 byte-identical JSON (dissect.jsonfmt). Units: mm, mm^2, mm^3, g, s.
 """
+
 from __future__ import annotations
 
 import json
@@ -33,9 +34,18 @@ def fmt_duration(seconds: int) -> str:
 
 def plate_entry(index: int, pieces: list[int], supports: bool) -> dict:
     """A plate before slicing: the slicer fields are filled in by fab.slicer."""
-    return {"index": index, "file": f"plate_{index}.3mf", "pieces": pieces, "supports": supports,
-            "ini": None, "gcode": None, "print_time_s": None, "print_time": None,
-            "filament_g": None, "filament_mm": None}
+    return {
+        "index": index,
+        "file": f"plate_{index}.3mf",
+        "pieces": pieces,
+        "supports": supports,
+        "ini": None,
+        "gcode": None,
+        "print_time_s": None,
+        "print_time": None,
+        "filament_g": None,
+        "filament_mm": None,
+    }
 
 
 def slicer_note(printer, sliced: bool) -> str | None:
@@ -56,18 +66,36 @@ def piece_entry(job, name: str, density: float) -> dict:
         lab = job.label.to_dict()
         lab["removed_mm3"] = rounded(job.info["label_removed_mm3"])
     return {
-        "id": job.id, "file": f"pieces/{name}.stl", "voxels": int(len(job.voxels)),
-        "volume_mm3": rounded(vol, 2), "mass_g": rounded(vol * density / 1000.0, 2),
+        "id": job.id,
+        "file": f"pieces/{name}.stl",
+        "voxels": int(len(job.voxels)),
+        "volume_mm3": rounded(vol, 2),
+        "mass_g": rounded(vol * density / 1000.0, 2),
         "orientation": {"rotation": job.rotation.astype(int).tolist(), "down": DIR_NAMES[st.down]},
         "supported_area_mm2": rounded(st.supported_area_mm2, 2),
         "bed_contact_mm2": rounded(st.bed_contact_mm2, 2),
         "size_mm": [rounded(v) for v in size],
-        "label": lab, "plate": job.slot.plate,
-        "position_mm": [rounded(job.slot.x_mm), rounded(job.slot.y_mm), 0.0]}
+        "label": lab,
+        "plate": job.slot.plate,
+        "position_mm": [rounded(job.slot.x_mm), rounded(job.slot.y_mm), 0.0],
+    }
 
 
-def build(puzzle, printer, s, c, labels, jobs, names, plate_list, gaps, slicer_version,
-          slicer_config, depth, form_files) -> dict:
+def build(
+    puzzle,
+    printer,
+    s,
+    c,
+    labels,
+    jobs,
+    names,
+    plate_list,
+    gaps,
+    slicer_version,
+    slicer_config,
+    depth,
+    form_files,
+) -> dict:
     """The whole manifest. `slicer_version` is None when no slicer ran."""
     dens = printer.material.density_g_cm3
     pieces = [piece_entry(j, names[j.id], dens) for j in jobs]
@@ -77,20 +105,37 @@ def build(puzzle, printer, s, c, labels, jobs, names, plate_list, gaps, slicer_v
     total_vol = sum(p["volume_mm3"] for p in pieces)
     sliced = slicer_version is not None
     return {
-        "printer": printer.key, "printer_name": printer.name, "technology": printer.technology,
-        "build_volume_mm": list(printer.build_volume_mm), "bed_margin_mm": printer.bed_margin_mm,
-        "voxel_size_mm": s, "clearance_mm": c, "labels": bool(labels), "label_depth_mm": depth,
-        "material": printer.material.name, "density_g_cm3": dens, "plate_spacing_mm": SPACING_MM,
+        "printer": printer.key,
+        "printer_name": printer.name,
+        "technology": printer.technology,
+        "build_volume_mm": list(printer.build_volume_mm),
+        "bed_margin_mm": printer.bed_margin_mm,
+        "voxel_size_mm": s,
+        "clearance_mm": c,
+        "labels": bool(labels),
+        "label_depth_mm": depth,
+        "material": printer.material.name,
+        "density_g_cm3": dens,
+        "plate_spacing_mm": SPACING_MM,
         "pieces": pieces,
         "plates": plate_list,
-        "totals": {"pieces": len(pieces), "plates": len(plate_list), "volume_mm3": rounded(total_vol, 2),
-                   "mass_g": rounded(total_vol * dens / 1000.0, 2), "print_time_s": total_time,
-                   "print_time": fmt_duration(total_time) if total_time is not None else None,
-                   "filament_g": rounded(sum(fil), 2) if fil and all(f is not None for f in fil) else None},
+        "totals": {
+            "pieces": len(pieces),
+            "plates": len(plate_list),
+            "volume_mm3": rounded(total_vol, 2),
+            "mass_g": rounded(total_vol * dens / 1000.0, 2),
+            "print_time_s": total_time,
+            "print_time": fmt_duration(total_time) if total_time is not None else None,
+            "filament_g": rounded(sum(fil), 2) if fil and all(f is not None for f in fil) else None,
+        },
         "checks": {"manifold": True, "min_gap_mm": gaps},
-        "slicer": {"program": " ".join(filter(None, ["PrusaSlicer", slicer_version or None])) if sliced else None,
-                   "config": str(slicer_config) if slicer_config else ("generated" if sliced else None),
-                   "note": slicer_note(printer, sliced)},
+        "slicer": {
+            "program": " ".join(filter(None, ["PrusaSlicer", slicer_version or None]))
+            if sliced
+            else None,
+            "config": str(slicer_config) if slicer_config else ("generated" if sliced else None),
+            "note": slicer_note(printer, sliced),
+        },
         "forms": [{"name": f.name, "file": form_files[f.name]} for f in puzzle.forms],
         "tool_version": __version__,
     }
@@ -109,4 +154,8 @@ def listed_files(manifest_path: Path) -> set[str]:
     except (OSError, ValueError, TypeError, KeyError, AttributeError):
         return set()
     # only plain relative names inside the directory
-    return {f for f in out if isinstance(f, str) and f and not Path(f).is_absolute() and ".." not in Path(f).parts}
+    return {
+        f
+        for f in out
+        if isinstance(f, str) and f and not Path(f).is_absolute() and ".." not in Path(f).parts
+    }

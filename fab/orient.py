@@ -18,6 +18,7 @@ hidden faces a face pointing up in print is preferred, then a side wall, then
 a bed face; ties go to the thickest wall, then the first face.
 Units: mm and mm^2; directions index solver.grid.DIR_NAMES.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -50,22 +51,27 @@ def rotate_dir(R: np.ndarray, d: int) -> int:
 @dataclass
 class Stance:
     """One way of laying a piece on the bed."""
-    down: int                   # local direction index pointing at the bed
-    rotation: np.ndarray        # (3, 3) local -> print
+
+    down: int  # local direction index pointing at the bed
+    rotation: np.ndarray  # (3, 3) local -> print
     supported_area_mm2: float
     bed_contact_mm2: float
-    size_mm: tuple              # oriented bounding box (x, y, z) of the solid
+    size_mm: tuple  # oriented bounding box (x, y, z) of the solid
 
     def key(self):
-        return (round(self.supported_area_mm2, 6), -round(self.bed_contact_mm2, 6),
-                round(self.size_mm[2], 6), self.down)
+        return (
+            round(self.supported_area_mm2, 6),
+            -round(self.bed_contact_mm2, 6),
+            round(self.size_mm[2], 6),
+            self.down,
+        )
 
 
 def stance(mesh: SolidMesh, d: int) -> Stance:
     """Supported area, bed contact and size when the piece lies on local direction d."""
     dvec = DIR_VECTORS[d].astype(float)
     areas, tri = face_area_by_direction(mesh, dvec)
-    level = (mesh.vertices[mesh.faces[tri]] @ dvec).max(1)   # how far down each triangle reaches
+    level = (mesh.vertices[mesh.faces[tri]] @ dvec).max(1)  # how far down each triangle reaches
     bed = (mesh.vertices @ dvec).max()
     on_bed = level >= bed - _EPS
     R = down_rotation(d)
@@ -89,8 +95,9 @@ def bed_faces(faces: FaceSet, d: int) -> np.ndarray:
     return np.flatnonzero(sel & (level == extreme))
 
 
-def choose_label(faces: FaceSet, st: Stance, depth_mm: float, pid: int,
-                 strict: bool = True) -> LabelPlacement | None:
+def choose_label(
+    faces: FaceSet, st: Stance, depth_mm: float, pid: int, strict: bool = True
+) -> LabelPlacement | None:
     """The label for this stance, or None if none fits: with `strict`, a piece
     that has thick-walled hidden faces gets one of them or nothing (so the
     caller tries the next stance); otherwise the bed and exterior faces are
@@ -98,7 +105,7 @@ def choose_label(faces: FaceSet, st: Stance, depth_mm: float, pid: int,
     thick = faces.wall_mm >= 2 * depth_mm - _EPS
     on_bed = np.zeros(len(faces), bool)
     on_bed[bed_faces(faces, st.down)] = True
-    under = (faces.direction == st.down) & ~on_bed    # downward, above the bed
+    under = (faces.direction == st.down) & ~on_bed  # downward, above the bed
     ok = thick & ~under
     print_dir = np.array([rotate_dir(st.rotation, int(d)) for d in faces.direction])
     # 0 up, 1 side wall, 2 on the bed
@@ -111,8 +118,14 @@ def choose_label(faces: FaceSet, st: Stance, depth_mm: float, pid: int,
         pd = int(print_dir[best])
         up_print = up_direction(pd)
         up_local = rotate_dir(st.rotation.T, up_print)
-        return LabelPlacement(label_text(pid), kind, tuple(int(c) for c in faces.voxel[best]),
-                              int(faces.direction[best]), up_local, depth_mm)
+        return LabelPlacement(
+            label_text(pid),
+            kind,
+            tuple(int(c) for c in faces.voxel[best]),
+            int(faces.direction[best]),
+            up_local,
+            depth_mm,
+        )
 
     idx = np.arange(len(faces))
     hidden = idx[ok & faces.hidden]
@@ -137,8 +150,9 @@ def effective_depth(faces: FaceSet, depth_mm: float) -> float:
     return float(min(depth_mm, faces.wall_mm.max() / 2))
 
 
-def plan(mesh: SolidMesh, faces: FaceSet | None, depth_mm: float, pid: int,
-         fits=lambda st: True) -> tuple[Stance, LabelPlacement | None, list[Stance]]:
+def plan(
+    mesh: SolidMesh, faces: FaceSet | None, depth_mm: float, pid: int, fits=lambda st: True
+) -> tuple[Stance, LabelPlacement | None, list[Stance]]:
     """Best stance (that fits the printer, per `fits`) and its label; also the
     ranked stances. faces=None plans without a label. Returns stance None if
     no stance fits."""

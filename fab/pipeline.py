@@ -11,6 +11,7 @@ every label); then all files are written into a staging directory beside
 succeeded. Bad input raises InputError before anything is written.
 Units: mm, mm^2, mm^3, g, seconds; +z up.
 """
+
 from __future__ import annotations
 
 import math
@@ -27,23 +28,30 @@ from dissect.core.progress import warn
 from . import faces as facemod
 from . import manifest as fab_manifest
 from . import meshio, orient, plates, profiles, slicer
-from .labels import DEFAULT_DEPTH_MM, MIN_DEPTH_MM, LabelPlacement, TextCutter, engrave, up_direction
+from .labels import (
+    DEFAULT_DEPTH_MM,
+    MIN_DEPTH_MM,
+    LabelPlacement,
+    TextCutter,
+    engrave,
+    up_direction,
+)
 from .solid import SolidMesh, from_manifold, inset_solid, to_manifold
 
-GAP_TOLERANCE_MM = 1e-3          # the clearance check allows 1 micrometre
+GAP_TOLERANCE_MM = 1e-3  # the clearance check allows 1 micrometre
 MAX_VOXEL_SIZE_MM = 1000.0
-_TURN = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1]])   # 90 degrees about +z
+_TURN = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1]])  # 90 degrees about +z
 
 
 @dataclass
 class PieceJob:
     id: int
     voxels: np.ndarray
-    base: SolidMesh                      # inset solid, local mm
+    base: SolidMesh  # inset solid, local mm
     stance: orient.Stance | None = None
     label: LabelPlacement | None = None
-    rotation: np.ndarray | None = None   # final local -> print rotation
-    final: object = None                 # manifold3d.Manifold, labelled, local mm
+    rotation: np.ndarray | None = None  # final local -> print rotation
+    final: object = None  # manifold3d.Manifold, labelled, local mm
     slot: plates.Slot | None = None
     info: dict = field(default_factory=dict)
 
@@ -56,6 +64,7 @@ def _check_number(value, what: str, unit: str = "mm") -> float:
 
 def _load_puzzle(puzzle):
     from dissect.core.puzzle import Puzzle, load
+
     if isinstance(puzzle, Puzzle):
         return puzzle
     if isinstance(puzzle, (str, Path)):
@@ -95,9 +104,13 @@ def adjacent_pairs(labels: np.ndarray) -> list[tuple[int, int]]:
     L = np.pad(labels, 1)
     core = L[1:-1, 1:-1, 1:-1]
     for off in np.ndindex(3, 3, 3):
-        if off <= (1, 1, 1):   # half of the 26 offsets suffices (pairs are unordered)
+        if off <= (1, 1, 1):  # half of the 26 offsets suffices (pairs are unordered)
             continue
-        nb = L[off[0]:off[0] + core.shape[0], off[1]:off[1] + core.shape[1], off[2]:off[2] + core.shape[2]]
+        nb = L[
+            off[0] : off[0] + core.shape[0],
+            off[1] : off[1] + core.shape[1],
+            off[2] : off[2] + core.shape[2],
+        ]
         m = (core > 0) & (nb > 0) & (core != nb)
         a, b = core[m], nb[m]
         pairs.update(zip(np.minimum(a, b).tolist(), np.maximum(a, b).tolist()))
@@ -120,27 +133,43 @@ def _centred_mesh(mesh: SolidMesh, R) -> SolidMesh:
     return SolidMesh(pts, mesh.faces)
 
 
-def validate(puzzle, printer_name, out_dir, voxel_size_mm, clearance_mm, slicer_config, label_depth_mm):
+def validate(
+    puzzle, printer_name, out_dir, voxel_size_mm, clearance_mm, slicer_config, label_depth_mm
+):
     """Every input check that needs no geometry; returns (puzzle, printer, s, c, user_ini)."""
     puzzle = _load_puzzle(puzzle)
     printer = profiles.load(printer_name)
-    s = puzzle.voxel_size_mm if voxel_size_mm is None else _check_number(voxel_size_mm, "`voxel_size_mm`")
+    s = (
+        puzzle.voxel_size_mm
+        if voxel_size_mm is None
+        else _check_number(voxel_size_mm, "`voxel_size_mm`")
+    )
     if not 0 < s <= MAX_VOXEL_SIZE_MM:
         raise InputError(f"`voxel_size_mm` must be > 0 and <= {MAX_VOXEL_SIZE_MM:g} mm, got {s:g}")
-    c = printer.default_clearance_mm if clearance_mm is None else _check_number(clearance_mm, "`clearance_mm`")
+    c = (
+        printer.default_clearance_mm
+        if clearance_mm is None
+        else _check_number(clearance_mm, "`clearance_mm`")
+    )
     if c < 0:
         raise InputError(f"`clearance_mm` must be >= 0 mm, got {c:g}")
     if c >= s / 2:
-        raise InputError(f"`clearance_mm` {c:g} mm is absurd for {s:g} mm voxels: it must be below "
-                         f"half a voxel ({s / 2:g} mm)")
+        raise InputError(
+            f"`clearance_mm` {c:g} mm is absurd for {s:g} mm voxels: it must be below "
+            f"half a voxel ({s / 2:g} mm)"
+        )
     depth = _check_number(label_depth_mm, "`label_depth_mm`")
     if not 0 < depth < s / 2:
-        raise InputError(f"`label_depth_mm` must be > 0 and below half a voxel ({s / 2:g} mm), got {depth:g}")
+        raise InputError(
+            f"`label_depth_mm` must be > 0 and below half a voxel ({s / 2:g} mm), got {depth:g}"
+        )
     user_ini = None
     if slicer_config is not None:
         if not printer.sliceable:
-            raise InputError(f"{printer.key} is a {printer.technology} printer: PrusaSlicer G-code "
-                             "(`slicer_config`) is for filament printers")
+            raise InputError(
+                f"{printer.key} is a {printer.technology} printer: PrusaSlicer G-code "
+                "(`slicer_config`) is for filament printers"
+            )
         user_ini = slicer.read_user_ini(slicer_config)
     check_output_dir(out_dir)
     return puzzle, printer, float(s), float(c), user_ini
@@ -159,14 +188,19 @@ def _plan_pieces(puzzle, printer, s, c, labels, depth, step) -> list[PieceJob]:
             fs = facemod.face_set(p, puzzle.forms, s, h)
             d = orient.effective_depth(fs, depth)
             if d < MIN_DEPTH_MM:
-                warn(f"piece {p.id}: no wall is thick enough for a {MIN_DEPTH_MM} mm engraving; "
-                     "it gets no label")
+                warn(
+                    f"piece {p.id}: no wall is thick enough for a {MIN_DEPTH_MM} mm engraving; "
+                    "it gets no label"
+                )
                 fs = None
             elif d < depth:
-                warn(f"piece {p.id}: label engraved {d:.2f} mm deep (walls are thinner than "
-                     f"twice {depth:g} mm)")
-        job.stance, job.label, _ = orient.plan(job.base, fs, d, p.id,
-                                               fits=lambda st: plates.fits(st.size_mm, usable, height))
+                warn(
+                    f"piece {p.id}: label engraved {d:.2f} mm deep (walls are thinner than "
+                    f"twice {depth:g} mm)"
+                )
+        job.stance, job.label, _ = orient.plan(
+            job.base, fs, d, p.id, fits=lambda st: plates.fits(st.size_mm, usable, height)
+        )
         if job.stance is None:
             misfits.append(job)
         jobs.append(job)
@@ -182,10 +216,19 @@ def _plan_pieces(puzzle, printer, s, c, labels, depth, step) -> list[PieceJob]:
             f"piece {j.id} ({e[0]} x {e[1]} x {e[2]} voxels = {e[0] * s - c:g} x {e[1] * s - c:g} x "
             f"{e[2] * s - c:g} mm) does not fit the build volume of {printer.name} ({X:g} x {Y:g} x "
             f"{Z:g} mm, {printer.bed_margin_mm:g} mm edge margin)"
-            + (f" (nor do pieces {names})" if len(misfits) > 2 else
-               f" (nor does piece {names})" if len(misfits) == 2 else "")
-            + (f"; `voxel_size_mm` {best:g} or less fits every piece" if best > 2 * c
-               else "; no voxel size fits"))
+            + (
+                f" (nor do pieces {names})"
+                if len(misfits) > 2
+                else f" (nor does piece {names})"
+                if len(misfits) == 2
+                else ""
+            )
+            + (
+                f"; `voxel_size_mm` {best:g} or less fits every piece"
+                if best > 2 * c
+                else "; no voxel size fits"
+            )
+        )
     return jobs
 
 
@@ -205,29 +248,44 @@ def _gap_check(puzzle, jobs, s, c) -> dict:
             placed[p.id] = by_id[p.id].final.transform(_affine(R, off))
         gap = None
         for a, b in adjacent_pairs(form.labels):
-            g = placed[a].min_gap(placed[b], c + 1.0)   # gaps beyond c + 1 mm need no measuring
+            g = placed[a].min_gap(placed[b], c + 1.0)  # gaps beyond c + 1 mm need no measuring
             gap = g if gap is None else min(gap, g)
         if gap is not None and gap < c - GAP_TOLERANCE_MM:
-            raise RunFailure(f"internal check failed: pieces are {gap:.4f} mm apart in form "
-                             f"{form.name!r}, below the clearance {c:g} mm")
+            raise RunFailure(
+                f"internal check failed: pieces are {gap:.4f} mm apart in form "
+                f"{form.name!r}, below the clearance {c:g} mm"
+            )
         out[form.name] = fab_manifest.rounded(gap, 4)
     return out
 
 
-def run_fab(puzzle, printer_name: str, out_dir, *, voxel_size_mm: float | None = None,
-            clearance_mm: float | None = None, labels: bool = True, slicer_config=None,
-            progress=None, label_depth_mm: float = DEFAULT_DEPTH_MM, gcode: bool = True) -> dict:
+def run_fab(
+    puzzle,
+    printer_name: str,
+    out_dir,
+    *,
+    voxel_size_mm: float | None = None,
+    clearance_mm: float | None = None,
+    labels: bool = True,
+    slicer_config=None,
+    progress=None,
+    label_depth_mm: float = DEFAULT_DEPTH_MM,
+    gcode: bool = True,
+) -> dict:
     """Fabricate `puzzle` (a solver.puzzle.Puzzle or a path) for the printer
     profile `printer_name` into `out_dir`; returns the manifest (also written
     as out_dir/manifest.json). `progress(done, total, note)` is called as work
     proceeds (total can grow once the plates are known). Raises InputError
     for bad input (nothing written) and RunFailure if slicing fails."""
-    puzzle, printer, s, c, user_ini = validate(puzzle, printer_name, out_dir, voxel_size_mm,
-                                               clearance_mm, slicer_config, label_depth_mm)
+    puzzle, printer, s, c, user_ini = validate(
+        puzzle, printer_name, out_dir, voxel_size_mm, clearance_mm, slicer_config, label_depth_mm
+    )
     h = c / 2
     if s - c < printer.min_wall_mm:
-        warn(f"voxels of {s:g} mm less the {c:g} mm clearance leave walls thinner than "
-             f"{printer.name}'s minimum wall of {printer.min_wall_mm:g} mm")
+        warn(
+            f"voxels of {s:g} mm less the {c:g} mm clearance leave walls thinner than "
+            f"{printer.name}'s minimum wall of {printer.min_wall_mm:g} mm"
+        )
     exe = slicer.find() if (gcode and printer.sliceable) else None
     n = len(puzzle.pieces)
     state = {"done": 0, "total": 2 * n + len(puzzle.forms) + 1}
@@ -264,7 +322,9 @@ def run_fab(puzzle, printer_name: str, out_dir, *, voxel_size_mm: float | None =
             cut = engrave(solid, cutter.cutter(j.label, s, h))
             removed = solid.volume() - cut.volume()
             if not removed > 0:
-                raise RunFailure(f"internal check failed: the label of piece {j.id} removed no material")
+                raise RunFailure(
+                    f"internal check failed: the label of piece {j.id} removed no material"
+                )
             j.info["label_removed_mm3"] = removed
             solid = cut
         if solid.status().name != "NoError" or solid.is_empty():
@@ -286,28 +346,57 @@ def run_fab(puzzle, printer_name: str, out_dir, *, voxel_size_mm: float | None =
     earlier = fab_manifest.listed_files(Path(out_dir) / "manifest.json")
     with staged_output(out_dir) as tmp:
         for j in jobs:
-            write_bytes_atomic(tmp / "pieces" / f"{names[j.id]}.stl",
-                               meshio.stl_bytes(_centred_mesh(meshes[j.id], j.rotation)))
+            write_bytes_atomic(
+                tmp / "pieces" / f"{names[j.id]}.stl",
+                meshio.stl_bytes(_centred_mesh(meshes[j.id], j.rotation)),
+            )
         for k, form in enumerate(puzzle.forms):
             objs = []
             for p in sorted(puzzle.pieces, key=lambda p: p.id):
                 R, off = placement_affine(p.placements[k].rotation, p.placements[k].translation, s)
                 objs.append((names[p.id], meshes[p.id].transformed(R, off), piece_color(p.id)))
-            write_bytes_atomic(tmp / form_files[form.name],
-                               meshio.threemf_bytes(objs, f"{form.name} (assembled)"))
+            write_bytes_atomic(
+                tmp / form_files[form.name], meshio.threemf_bytes(objs, f"{form.name} (assembled)")
+            )
         for plate in range(1, nplates + 1):
             on = [j for j in jobs if j.slot.plate == plate]
-            objs = [(names[j.id], _oriented_mesh(meshes[j.id], j.rotation, j.slot), piece_color(j.id))
-                    for j in on]
-            write_bytes_atomic(tmp / f"plate_{plate}.3mf", meshio.threemf_bytes(objs, f"plate {plate}"))
-            plate_list.append(fab_manifest.plate_entry(plate, [j.id for j in on],
-                                                       any(j.stance.supported_area_mm2 > 0 for j in on)))
+            objs = [
+                (names[j.id], _oriented_mesh(meshes[j.id], j.rotation, j.slot), piece_color(j.id))
+                for j in on
+            ]
+            write_bytes_atomic(
+                tmp / f"plate_{plate}.3mf", meshio.threemf_bytes(objs, f"plate {plate}")
+            )
+            plate_list.append(
+                fab_manifest.plate_entry(
+                    plate, [j.id for j in on], any(j.stance.supported_area_mm2 > 0 for j in on)
+                )
+            )
         if exe:
-            slicer.slice_plates(exe, printer, user_ini, slicer_config, tmp, plate_list,
-                                lambda pl: step(f"plate {pl['index']}: sliced"))
-        manifest = fab_manifest.build(puzzle, printer, s, c, labels, jobs, names, plate_list, gaps,
-                                      slicer.version(exe) if exe else None, slicer_config,
-                                      label_depth_mm, form_files)
+            slicer.slice_plates(
+                exe,
+                printer,
+                user_ini,
+                slicer_config,
+                tmp,
+                plate_list,
+                lambda pl: step(f"plate {pl['index']}: sliced"),
+            )
+        manifest = fab_manifest.build(
+            puzzle,
+            printer,
+            s,
+            c,
+            labels,
+            jobs,
+            names,
+            plate_list,
+            gaps,
+            slicer.version(exe) if exe else None,
+            slicer_config,
+            label_depth_mm,
+            form_files,
+        )
         write_json_atomic(tmp / "manifest.json", manifest)
         step("outputs written")
     # files an earlier run listed that this one did not write (plate_3.* when

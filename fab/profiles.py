@@ -7,6 +7,7 @@ Field reference: docs/fab.md. Lengths are millimetres, temperatures degrees
 Celsius, densities g/cm^3. `--printer` takes a profile name (the file name
 without `.toml`) or the path of a profile file of the user's own.
 """
+
 from __future__ import annotations
 
 import tomllib
@@ -16,12 +17,12 @@ from pathlib import Path
 from dissect.core.errors import InputError
 
 
-
 def _printers_dir() -> Path:
     """`printers/` beside the packages (a source tree or an editable install),
     else where a regular `pip install` puts it (pyproject data-files:
     <prefix>/share/dissect/printers)."""
     import sys
+
     here = Path(__file__).resolve().parents[1] / "printers"
     if here.is_dir():
         return here
@@ -36,17 +37,17 @@ TECHNOLOGIES = ("fdm", "resin")
 class Material:
     name: str
     density_g_cm3: float
-    filament_diameter_mm: float | None = None   # FDM only
+    filament_diameter_mm: float | None = None  # FDM only
     nozzle_temperature_c: float | None = None
     bed_temperature_c: float | None = None
 
 
 @dataclass(frozen=True)
 class Printer:
-    key: str                          # profile name, e.g. "prusa-mk4"
-    name: str                         # display name
+    key: str  # profile name, e.g. "prusa-mk4"
+    name: str  # display name
     vendor: str
-    technology: str                   # "fdm" or "resin"
+    technology: str  # "fdm" or "resin"
     build_volume_mm: tuple[float, float, float]
     bed_margin_mm: float
     nozzle_mm: float
@@ -70,8 +71,14 @@ class Printer:
         return self.technology == "fdm"
 
 
-def _num(data: dict, key: str, where: str, minimum: float = 0.0, strict: bool = False,
-         required: bool = True):
+def _num(
+    data: dict,
+    key: str,
+    where: str,
+    minimum: float = 0.0,
+    strict: bool = False,
+    required: bool = True,
+):
     if key not in data:
         if required:
             raise InputError(f"{where}: field {key} is missing")
@@ -91,10 +98,15 @@ def parse_profile(data: dict, key: str, where: str) -> Printer:
             raise InputError(f"{where}: field {k} must be a non-empty string")
     tech = data["technology"]
     if tech not in TECHNOLOGIES:
-        raise InputError(f"{where}: technology must be one of {', '.join(TECHNOLOGIES)}, got {tech!r}")
+        raise InputError(
+            f"{where}: technology must be one of {', '.join(TECHNOLOGIES)}, got {tech!r}"
+        )
     bv = data.get("build_volume_mm")
-    if (not isinstance(bv, list) or len(bv) != 3
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in bv)):
+    if (
+        not isinstance(bv, list)
+        or len(bv) != 3
+        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in bv)
+    ):
         raise InputError(f"{where}: build_volume_mm must be three positive numbers [x, y, z]")
     mat = data.get("material")
     if not isinstance(mat, dict):
@@ -105,23 +117,36 @@ def parse_profile(data: dict, key: str, where: str) -> Printer:
     material = Material(
         name=mat["name"],
         density_g_cm3=_num(mat, "density_g_cm3", mwhere, strict=True),
-        filament_diameter_mm=_num(mat, "filament_diameter_mm", mwhere, strict=True, required=tech == "fdm"),
+        filament_diameter_mm=_num(
+            mat, "filament_diameter_mm", mwhere, strict=True, required=tech == "fdm"
+        ),
         nozzle_temperature_c=_num(mat, "nozzle_temperature_c", mwhere, required=False),
-        bed_temperature_c=_num(mat, "bed_temperature_c", mwhere, required=False))
+        bed_temperature_c=_num(mat, "bed_temperature_c", mwhere, required=False),
+    )
     slicer = data.get("slicer", {})
     if not isinstance(slicer, dict) or any(isinstance(v, (dict, list)) for v in slicer.values()):
         raise InputError(f"{where}: [slicer] must hold plain key = value settings")
     layer = _num(data, "layer_height_mm", where, strict=True)
     return Printer(
-        key=key, name=data["name"], vendor=str(data.get("vendor", "")), technology=tech,
+        key=key,
+        name=data["name"],
+        vendor=str(data.get("vendor", "")),
+        technology=tech,
         build_volume_mm=tuple(float(v) for v in bv),
         bed_margin_mm=_num(data, "bed_margin_mm", where, required=False) or 0.0,
-        nozzle_mm=_num(data, "nozzle_mm", where, required=tech == "fdm", strict=tech == "fdm") or 0.0,
+        nozzle_mm=_num(data, "nozzle_mm", where, required=tech == "fdm", strict=tech == "fdm")
+        or 0.0,
         layer_height_mm=layer,
-        first_layer_height_mm=_num(data, "first_layer_height_mm", where, strict=True, required=False) or layer,
+        first_layer_height_mm=_num(
+            data, "first_layer_height_mm", where, strict=True, required=False
+        )
+        or layer,
         default_clearance_mm=_num(data, "default_clearance_mm", where),
         min_wall_mm=_num(data, "min_wall_mm", where),
-        material=material, slicer=dict(slicer), path=where)
+        material=material,
+        slicer=dict(slicer),
+        path=where,
+    )
 
 
 def available(directory: Path = PRINTERS_DIR) -> list[str]:
@@ -150,8 +175,10 @@ def load(name: str, directory: Path = PRINTERS_DIR) -> Printer:
     path = Path(directory) / f"{name}.toml"
     if not path.is_file():
         names = available(directory)
-        raise InputError(f"unknown printer {name!r}; valid printers: {', '.join(names) or '(none found in ' + str(directory) + ')'}"
-                         " (or the path of a .toml profile)")
+        raise InputError(
+            f"unknown printer {name!r}; valid printers: {', '.join(names) or '(none found in ' + str(directory) + ')'}"
+            " (or the path of a .toml profile)"
+        )
     return read_profile(path, name)
 
 

@@ -6,6 +6,7 @@ The slicer is optional: `find()` returns None when `prusa-slicer` is not on
 PATH and the pipeline then writes no G-code. Plates are sliced with
 `--dont-arrange`, so the pieces stay where the plate file puts them.
 """
+
 from __future__ import annotations
 
 import re
@@ -77,7 +78,9 @@ def read_user_ini(path) -> tuple[str, dict]:
     try:
         text = p.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"slicer config {path}: cannot read ({getattr(exc, 'strerror', None) or exc})")
+        raise InputError(
+            f"slicer config {path}: cannot read ({getattr(exc, 'strerror', None) or exc})"
+        )
     settings = {}
     for line in text.splitlines():
         line = line.strip()
@@ -121,6 +124,7 @@ def parse_footer(gcode_text: str) -> dict:
     """Print time and filament from the comments PrusaSlicer writes into
     the G-code: print_time_s, print_time, filament_mm, filament_cm3, filament_g
     (None for what is missing)."""
+
     def grab(pattern):
         m = re.search(pattern, gcode_text, re.MULTILINE)
         return m.group(1).strip() if m else None
@@ -128,10 +132,16 @@ def parse_footer(gcode_text: str) -> dict:
     t = grab(r"^; estimated printing time \(normal mode\) = (.+)$")
     mm = grab(r"^; filament used \[mm\] = ([\d.]+)")
     cm3 = grab(r"^; filament used \[cm3\] = ([\d.]+)")
-    g = grab(r"^; total filament used \[g\] = ([\d.]+)") or grab(r"^; filament used \[g\] = ([\d.]+)")
-    return {"print_time_s": parse_duration(t) if t else None, "print_time": t,
-            "filament_mm": float(mm) if mm else None, "filament_cm3": float(cm3) if cm3 else None,
-            "filament_g": float(g) if g else None}
+    g = grab(r"^; total filament used \[g\] = ([\d.]+)") or grab(
+        r"^; filament used \[g\] = ([\d.]+)"
+    )
+    return {
+        "print_time_s": parse_duration(t) if t else None,
+        "print_time": t,
+        "filament_mm": float(mm) if mm else None,
+        "filament_cm3": float(cm3) if cm3 else None,
+        "filament_g": float(g) if g else None,
+    }
 
 
 def _tail(text: str, n: int = 3) -> str:
@@ -142,15 +152,29 @@ def _tail(text: str, n: int = 3) -> str:
 def slice_plate(exe: str, plate_3mf: Path, ini: Path, gcode: Path, datadir: Path) -> dict:
     """Slice one plate to G-code; returns parse_footer of it. RunFailure if
     PrusaSlicer fails (its last lines are quoted)."""
-    cmd = [exe, "--datadir", str(datadir), "--loglevel", "1", "--export-gcode", "--dont-arrange",
-           "--load", str(ini), "--output", str(gcode), str(plate_3mf)]
+    cmd = [
+        exe,
+        "--datadir",
+        str(datadir),
+        "--loglevel",
+        "1",
+        "--export-gcode",
+        "--dont-arrange",
+        "--load",
+        str(ini),
+        "--output",
+        str(gcode),
+        str(plate_3mf),
+    ]
     try:
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT_S)
     except subprocess.TimeoutExpired:
         raise RunFailure(f"prusa-slicer took longer than {TIMEOUT_S} s on {plate_3mf.name}")
     if r.returncode != 0 or not gcode.is_file():
-        raise RunFailure(f"prusa-slicer failed on {plate_3mf.name} (exit {r.returncode}): "
-                         f"{_tail(r.stderr + r.stdout) or 'no message'}")
+        raise RunFailure(
+            f"prusa-slicer failed on {plate_3mf.name} (exit {r.returncode}): "
+            f"{_tail(r.stderr + r.stdout) or 'no message'}"
+        )
     return parse_footer(_read_footer(gcode))
 
 
@@ -166,8 +190,12 @@ def _read_footer(gcode: Path, tail_bytes: int = 1 << 20) -> str:
 def info(exe: str, path: Path, datadir: Path) -> list[dict]:
     """`prusa-slicer --info FILE`: one dict per object (manifold, open_edges,
     facets_reversed, volume, ... as PrusaSlicer prints them)."""
-    r = subprocess.run([exe, "--datadir", str(datadir), "--loglevel", "1", "--info", str(path)],
-                       capture_output=True, text=True, timeout=TIMEOUT_S)
+    r = subprocess.run(
+        [exe, "--datadir", str(datadir), "--loglevel", "1", "--info", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT_S,
+    )
     if r.returncode != 0:
         raise RunFailure(f"prusa-slicer --info failed on {path}: {_tail(r.stderr + r.stdout)}")
     objects, cur = [], None
@@ -192,8 +220,9 @@ def version(exe: str) -> str:
     return m.group(1) if m else ""
 
 
-def slice_plates(exe: str, printer, user_ini, user_ini_path, out_dir: Path, plates: list[dict],
-                 done=None) -> None:
+def slice_plates(
+    exe: str, printer, user_ini, user_ini_path, out_dir: Path, plates: list[dict], done=None
+) -> None:
     """Slice every plate `plate_K.3mf` in out_dir to `plate_K.gcode`, with the
     user's ini (user_ini = read_user_ini(...) result) or a `plate_K.ini` made
     from the profile; fills each plate dict's ini / gcode / print time /
@@ -202,8 +231,10 @@ def slice_plates(exe: str, printer, user_ini, user_ini_path, out_dir: Path, plat
         bed = bed_size_of(user_ini[1])
         X, Y, _ = printer.build_volume_mm
         if bed and (bed[0] < X - 1e-6 or bed[1] < Y - 1e-6):
-            warn(f"the bed in {user_ini_path} ({bed[0]:g} x {bed[1]:g} mm) is smaller than "
-                 f"{printer.name}'s; pieces may fall outside it")
+            warn(
+                f"the bed in {user_ini_path} ({bed[0]:g} x {bed[1]:g} mm) is smaller than "
+                f"{printer.name}'s; pieces may fall outside it"
+            )
     with tempfile.TemporaryDirectory(prefix="dissect-prusaslicer-") as datadir:
         for pl in plates:
             if user_ini is not None:
@@ -214,9 +245,15 @@ def slice_plates(exe: str, printer, user_ini, user_ini_path, out_dir: Path, plat
                 pl["ini"] = ini.name
             gcode = out_dir / f"plate_{pl['index']}.gcode"
             stats = slice_plate(exe, out_dir / pl["file"], ini, gcode, Path(datadir))
-            pl.update({"gcode": gcode.name, "print_time_s": stats["print_time_s"],
-                       "print_time": stats["print_time"], "filament_g": stats["filament_g"],
-                       "filament_mm": stats["filament_mm"]})
+            pl.update(
+                {
+                    "gcode": gcode.name,
+                    "print_time_s": stats["print_time_s"],
+                    "print_time": stats["print_time"],
+                    "filament_g": stats["filament_g"],
+                    "filament_mm": stats["filament_mm"],
+                }
+            )
             if stats["print_time_s"] is None:
                 warn(f"plate {pl['index']}: no print time in the G-code footer")
             if done:

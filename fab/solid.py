@@ -21,6 +21,7 @@ still uses `MIN_INSET_MM`.
 Coordinates: piece-local millimetres; local voxel v occupies
 [v * s, (v + 1) * s] before the inset (s = voxel size in mm); +z up.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -40,6 +41,7 @@ _REACH = {0: (-1, 0), 1: (0,), 2: (0, 1)}
 class SolidMesh:
     """A closed triangle mesh in mm: vertices (n, 3) float64, faces (m, 3) int64,
     outward (counter-clockwise) winding."""
+
     vertices: np.ndarray
     faces: np.ndarray
 
@@ -87,7 +89,7 @@ def refined_cells(occ: np.ndarray) -> np.ndarray:
                 if delta not in shifted:
                     shifted[delta] = _shifted(occ, delta)
                 m &= shifted[delta]
-        cells[t[0]::3, t[1]::3, t[2]::3] = m
+        cells[t[0] :: 3, t[1] :: 3, t[2] :: 3] = m
     return cells
 
 
@@ -125,7 +127,7 @@ def cells_to_mesh(cells: np.ndarray, lines: list[np.ndarray]) -> tuple[np.ndarra
             if sign < 0:
                 corners = corners[::-1]
             quads.append(np.stack(corners, 1))
-    q = np.concatenate(quads)                                   # (n, 4, 3) grid indices
+    q = np.concatenate(quads)  # (n, 4, 3) grid indices
     flat = np.ravel_multi_index(tuple(q.reshape(-1, 3).T), tuple(shape))
     uniq, inv = np.unique(flat, return_inverse=True)
     inv = inv.reshape(-1, 4)
@@ -154,8 +156,13 @@ def to_manifold(mesh: SolidMesh):
     """A manifold3d.Manifold of the mesh; raises ValueError if it is not an
     oriented closed 2-manifold (a bug: every solid made here must be)."""
     import manifold3d as m3
-    m = m3.Manifold(m3.Mesh64(vert_properties=np.ascontiguousarray(mesh.vertices, dtype=np.float64),
-                              tri_verts=np.ascontiguousarray(mesh.faces, dtype=np.uint32)))
+
+    m = m3.Manifold(
+        m3.Mesh64(
+            vert_properties=np.ascontiguousarray(mesh.vertices, dtype=np.float64),
+            tri_verts=np.ascontiguousarray(mesh.faces, dtype=np.uint32),
+        )
+    )
     if m.status() != m3.Error.NoError:
         raise ValueError(f"mesh is not manifold ({m.status()})")
     return m
@@ -163,8 +170,10 @@ def to_manifold(mesh: SolidMesh):
 
 def from_manifold(m) -> SolidMesh:
     mesh = m.to_mesh64()
-    return SolidMesh(np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3].copy(),
-                     np.asarray(mesh.tri_verts, dtype=np.int64).copy())
+    return SolidMesh(
+        np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3].copy(),
+        np.asarray(mesh.tri_verts, dtype=np.int64).copy(),
+    )
 
 
 def face_area_by_direction(mesh: SolidMesh, direction, cos_limit: float = 0.7071):

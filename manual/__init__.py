@@ -1,4 +1,5 @@
-"""The manual stage: puzzle.json (+ fab manifest, sim report, read as files) -> a PDF and HTML assembly manual.
+"""The manual stage: puzzle.json (+ fab manifest, sim report, read as files) -> a PDF and HTML
+assembly manual.
 
 Folder manual/, installed as `dissect.manual`; `write_manual` is the entry
 point of `dissect manual` and `dissect build`. From a puzzle.json (and optionally the fab manifest and the sim report) it
@@ -9,7 +10,9 @@ command line stays fast; `write_manual` loads the rendering code on first use.
 """
 
 
-def write_manual(puzzle, out_dir, fab_dir=None, sim_report=None, gif=False, progress=None, **options) -> dict:
+def write_manual(
+    puzzle, out_dir, fab_dir=None, sim_report=None, gif=False, progress=None, **options
+) -> dict:
     """Write DIR/manual.pdf, DIR/manual.html (+ images/, manual.json, reconfigure.gif with gif=True).
 
     puzzle: a solver.puzzle.Puzzle or a path to puzzle.json; fab_dir: the
@@ -18,7 +21,16 @@ def write_manual(puzzle, out_dir, fab_dir=None, sim_report=None, gif=False, prog
     Options: title (str), image_width (pixels, default 1000).
     Returns {"pdf", "html", "gif", "index", "images", "pages", "steps", "valid", "warnings", "dir"}."""
     from .writer import write_manual as _write
-    return _write(puzzle, out_dir, fab_dir=fab_dir, sim_report=sim_report, gif=gif, progress=progress, **options)
+
+    return _write(
+        puzzle,
+        out_dir,
+        fab_dir=fab_dir,
+        sim_report=sim_report,
+        gif=gif,
+        progress=progress,
+        **options,
+    )
 
 
 __all__ = ["write_manual"]

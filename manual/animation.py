@@ -6,6 +6,7 @@ insertion directions (the reverse order), all from one fixed camera so the
 reader sees the whole change. A one-form puzzle is taken apart and rebuilt.
 Motion is in voxel units; frame durations in milliseconds.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -17,7 +18,17 @@ from dissect.core.grid import DIR_INDEX, DIR_VECTORS
 from dissect.render.draw import piece_color
 
 from .plan import Section, build_section, takeapart_section
-from .scene import DEFAULT_CAMERA, Faces, bold_font, union_bounds, clear_shift, gap_voxels, paint, piece_faces, static_faces
+from .scene import (
+    DEFAULT_CAMERA,
+    Faces,
+    bold_font,
+    clear_shift,
+    gap_voxels,
+    paint,
+    piece_faces,
+    static_faces,
+    union_bounds,
+)
 
 MOVE_MS, HOLD_MS, END_MS = 60, 700, 1500
 
@@ -46,8 +57,9 @@ def _caption(img: Image.Image, text: str) -> Image.Image:
     return img
 
 
-def write_gif(puzzle, sections: list[Section], path, size=(480, 380), frames_per_move: int = 8,
-              progress=None) -> int:
+def write_gif(
+    puzzle, sections: list[Section], path, size=(480, 380), frames_per_move: int = 8, progress=None
+) -> int:
     """Write the animation to `path`; returns the number of frames."""
     seq = _sequence(puzzle, sections)
     colors = {p.id: piece_color(p.id) for p in puzzle.pieces}
@@ -73,8 +85,11 @@ def write_gif(puzzle, sections: list[Section], path, size=(480, 380), frames_per
         img, _ = paint(faces, colors, DEFAULT_CAMERA, bounds, size, supersample=2)
         # Flat-shaded faces need no dithering; the fast octree keeps a
         # 400-frame film to a few seconds (median cut is ten times slower).
-        frames.append(_caption(img, text).quantize(255, method=Image.Quantize.FASTOCTREE,
-                                                   dither=Image.Dither.NONE))
+        frames.append(
+            _caption(img, text).quantize(
+                255, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE
+            )
+        )
         durations.append(ms)
 
     names = [f.name for f in puzzle.forms]
@@ -86,8 +101,10 @@ def write_gif(puzzle, sections: list[Section], path, size=(480, 380), frames_per
             frame(rest + piece_faces(labels, m.piece), f"Building {name}", HOLD_MS)
             continue
         verb = "out" if m.kind == "remove" else "in"
-        text = f"{'Taking apart' if m.kind == 'remove' else 'Building'} {name}: piece {m.piece} {verb} " \
-               f"along {m.motion.replace('-', chr(0x2212))}"
+        text = (
+            f"{'Taking apart' if m.kind == 'remove' else 'Building'} {name}: piece {m.piece} {verb} "
+            f"along {m.motion.replace('-', chr(0x2212))}"
+        )
         if m.kind == "remove" and m.number == 1:
             frame(rest + pf, f"{name}", HOLD_MS)
         for i in range(1, frames_per_move + 1):

@@ -4,6 +4,7 @@ writer render, so the two outputs always say the same thing.
 Image paths are relative to the output directory (forward slashes).
 Colours are (r, g, b) 0..255. Aspect ratios are height / width.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -12,20 +13,20 @@ from dataclasses import dataclass, field
 @dataclass
 class Para:
     text: str
-    style: str = "body"                  # body | lead | note | warn | done
-    swatch: tuple | None = None          # a colour square before the text
+    style: str = "body"  # body | lead | note | warn | done
+    swatch: tuple | None = None  # a colour square before the text
 
 
 @dataclass
 class Facts:
-    rows: list[tuple[str, str]]          # label, value
+    rows: list[tuple[str, str]]  # label, value
 
 
 @dataclass
 class Table:
     header: list[str]
     rows: list[list[str]]
-    widths: list[float] | None = None    # relative column widths
+    widths: list[float] | None = None  # relative column widths
 
 
 @dataclass
@@ -40,6 +41,7 @@ class Figure:
 class Animation:
     """An animated picture (the reconfiguration GIF): shown by the HTML; paper
     cannot animate, so the PDF leaves it out."""
+
     src: str
     alt: str
     caption: str = ""
@@ -48,6 +50,7 @@ class Animation:
 @dataclass
 class Figures:
     """Figures side by side (the cover's forms), wrapped `columns` per row."""
+
     items: list[Figure]
     columns: int = 2
 
@@ -70,7 +73,7 @@ class Grid:
 
 @dataclass
 class Contents:
-    entries: list[tuple[str, str, int]]   # title, page anchor, page number (1-based)
+    entries: list[tuple[str, str, int]]  # title, page anchor, page number (1-based)
 
 
 @dataclass
@@ -79,8 +82,8 @@ class Page:
     title: str
     subtitle: str = ""
     blocks: list = field(default_factory=list)
-    outline: str | None = None            # bookmark / table-of-contents entry starting here
-    kind: str = "text"                    # cover | parts | step | check
+    outline: str | None = None  # bookmark / table-of-contents entry starting here
+    kind: str = "text"  # cover | parts | step | check
 
 
 @dataclass

@@ -5,6 +5,7 @@ scripts or web fonts, and every image is a file under the output directory
 referenced by a relative path. Printing the page gives one sheet per manual
 page (CSS page breaks).
 """
+
 from __future__ import annotations
 
 from html import escape
@@ -59,7 +60,9 @@ def _block(b, page_numbers: dict) -> str:
         return f'<dl class="facts">{rows}</dl>'
     if isinstance(b, Table):
         head = "".join(f"<th>{escape(h)}</th>" for h in b.header)
-        body = "".join("<tr>" + "".join(f"<td>{escape(c)}</td>" for c in row) + "</tr>" for row in b.rows)
+        body = "".join(
+            "<tr>" + "".join(f"<td>{escape(c)}</td>" for c in row) + "</tr>" for row in b.rows
+        )
         return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
     if isinstance(b, Figure):
         cap = f"<figcaption>{escape(b.caption)}</figcaption>" if b.caption else ""
@@ -69,19 +72,25 @@ def _block(b, page_numbers: dict) -> str:
         return f'<figure class="animation">{_img(b.src, b.alt)}{cap}</figure>'
     if isinstance(b, Figures):
         cols = max(1, min(b.columns, len(b.items)))
-        figs = "".join(f"<figure>{_img(f.src, f.alt)}<figcaption>{escape(f.caption)}</figcaption></figure>"
-                       for f in b.items)
+        figs = "".join(
+            f"<figure>{_img(f.src, f.alt)}<figcaption>{escape(f.caption)}</figcaption></figure>"
+            for f in b.items
+        )
         return f'<div class="figs" style="grid-template-columns: repeat({cols}, 1fr)">{figs}</div>'
     if isinstance(b, Grid):
         cells = "".join(
             f'<div class="cell">{_img(c.src, c.alt)}<div class="title">'
             f'<span class="sw" style="background:{_rgb(c.swatch)}"></span>{escape(c.title)}</div>'
-            + "".join(f'<div class="meta">{escape(line)}</div>' for line in c.lines) + "</div>"
-            for c in b.cells)
+            + "".join(f'<div class="meta">{escape(line)}</div>' for line in c.lines)
+            + "</div>"
+            for c in b.cells
+        )
         return f'<div class="grid" style="grid-template-columns: repeat({b.columns}, 1fr)">{cells}</div>'
     if isinstance(b, Contents):
-        items = "".join(f'<li><a href="#{escape(a)}">{escape(t)}</a> <span class="note">(page {n})</span></li>'
-                        for t, a, n in b.entries)
+        items = "".join(
+            f'<li><a href="#{escape(a)}">{escape(t)}</a> <span class="note">(page {n})</span></li>'
+            for t, a, n in b.entries
+        )
         return f"<nav><h2>Contents</h2><ol>{items}</ol></nav>"
     raise TypeError(f"unknown block {type(b).__name__}")
 
@@ -90,18 +99,22 @@ def _page(page: Page, page_numbers: dict) -> str:
     tag = "h1" if page.kind == "cover" else "h2"
     sub = f'<p class="subtitle">{escape(page.subtitle)}</p>' if page.subtitle else ""
     body = "\n".join(_block(b, page_numbers) for b in page.blocks)
-    return (f'<section class="page {escape(page.kind)}" id="{escape(page.anchor)}">'
-            f"<{tag}>{escape(page.title)}</{tag}>{sub}\n{body}</section>")
+    return (
+        f'<section class="page {escape(page.kind)}" id="{escape(page.anchor)}">'
+        f"<{tag}>{escape(page.title)}</{tag}>{sub}\n{body}</section>"
+    )
 
 
 def write_html(doc: Document, out_dir: Path, name: str = "manual.html") -> Path:
     """Write `out_dir/name`; image paths in the document are relative to out_dir."""
     numbers = {p.anchor: i + 1 for i, p in enumerate(doc.pages)}
     pages = "\n".join(_page(p, numbers) for p in doc.pages)
-    text = (f'<!DOCTYPE html>\n<html lang="{escape(doc.lang)}">\n<head>\n<meta charset="utf-8">\n'
-            f'<meta name="viewport" content="width=device-width, initial-scale=1">\n'
-            f"<title>{escape(doc.title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n<main>\n"
-            f"{pages}\n</main>\n</body>\n</html>\n")
+    text = (
+        f'<!DOCTYPE html>\n<html lang="{escape(doc.lang)}">\n<head>\n<meta charset="utf-8">\n'
+        f'<meta name="viewport" content="width=device-width, initial-scale=1">\n'
+        f"<title>{escape(doc.title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n<main>\n"
+        f"{pages}\n</main>\n</body>\n</html>\n"
+    )
     path = Path(out_dir) / name
     path.write_text(text, encoding="utf-8")
     return path

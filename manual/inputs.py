@@ -7,6 +7,7 @@ says "not known" instead of failing. Only an unreadable file, invalid JSON or
 a top level that is not an object is an input error (exit 2).
 Units: millimetres, grams, seconds; displacements in voxels, rotations in degrees.
 """
+
 from __future__ import annotations
 
 import json
@@ -76,23 +77,24 @@ def format_duration(seconds: float | None) -> str | None:
 
 # -------------------------------------------------------------------- fab
 
+
 @dataclass
 class Plate:
     index: int | None
     pieces: list[int]
     print_time_s: float | None
-    print_time: str | None         # as the slicer reported it, else formatted from seconds
+    print_time: str | None  # as the slicer reported it, else formatted from seconds
     filament_g: float | None
     filament_mm: float | None
 
 
 @dataclass
 class FabPiece:
-    mass_g: float | None             # if printed solid
+    mass_g: float | None  # if printed solid
     plate: int | None
     label_text: str | None
-    label_kind: str | None          # hidden | bed | exterior
-    size_mm: list[float] | None = None   # printed bounding box
+    label_kind: str | None  # hidden | bed | exterior
+    size_mm: list[float] | None = None  # printed bounding box
 
 
 @dataclass
@@ -106,7 +108,7 @@ class FabInfo:
     labels: bool | None
     pieces: dict[int, FabPiece]
     plates: list[Plate]
-    print_time_s: float | None      # totals; None when no slicer ran
+    print_time_s: float | None  # totals; None when no slicer ran
     filament_g: float | None
     mass_g: float | None
 
@@ -132,16 +134,27 @@ def read_fab(fab_dir) -> FabInfo:
             continue
         label = _dict(p.get("label"))
         size = [_num(v) for v in _list(p.get("size_mm"))]
-        pieces[pid] = FabPiece(_num(p.get("mass_g")), _int(p.get("plate")), _str(label.get("text")),
-                               _str(label.get("kind")),
-                               size if len(size) == 3 and None not in size else None)
+        pieces[pid] = FabPiece(
+            _num(p.get("mass_g")),
+            _int(p.get("plate")),
+            _str(label.get("text")),
+            _str(label.get("kind")),
+            size if len(size) == 3 and None not in size else None,
+        )
     plates = []
     for q in _list(m.get("plates")):
         q = _dict(q)
         secs = _num(q.get("print_time_s"))
-        plates.append(Plate(_int(q.get("index")), [v for v in _list(q.get("pieces")) if _int(v) is not None],
-                            secs, _str(q.get("print_time")) or format_duration(secs),
-                            _num(q.get("filament_g")), _num(q.get("filament_mm"))))
+        plates.append(
+            Plate(
+                _int(q.get("index")),
+                [v for v in _list(q.get("pieces")) if _int(v) is not None],
+                secs,
+                _str(q.get("print_time")) or format_duration(secs),
+                _num(q.get("filament_g")),
+                _num(q.get("filament_mm")),
+            )
+        )
     totals = _dict(m.get("totals"))
     t_secs = _num(totals.get("print_time_s"))
     t_fil = _num(totals.get("filament_g"))
@@ -152,12 +165,24 @@ def read_fab(fab_dir) -> FabInfo:
     mass = _num(totals.get("mass_g"))
     if mass is None and pieces and all(p.mass_g is not None for p in pieces.values()):
         mass = sum(p.mass_g for p in pieces.values())
-    return FabInfo(str(path), _str(m.get("printer")), _str(m.get("printer_name")), _str(m.get("material")),
-                   _num(m.get("voxel_size_mm")), _num(m.get("clearance_mm")), _bool(m.get("labels")),
-                   pieces, plates, t_secs, t_fil, mass)
+    return FabInfo(
+        str(path),
+        _str(m.get("printer")),
+        _str(m.get("printer_name")),
+        _str(m.get("material")),
+        _num(m.get("voxel_size_mm")),
+        _num(m.get("clearance_mm")),
+        _bool(m.get("labels")),
+        pieces,
+        plates,
+        t_secs,
+        t_fil,
+        mass,
+    )
 
 
 # -------------------------------------------------------------------- sim
+
 
 @dataclass
 class SimTest:
@@ -180,7 +205,7 @@ class SimInfo:
     source: str
     steady: bool | None
     forms: list[SimForm]
-    parameters: dict = field(default_factory=dict)   # scalar parameters only
+    parameters: dict = field(default_factory=dict)  # scalar parameters only
 
 
 def read_sim(report) -> SimInfo:
@@ -201,9 +226,15 @@ def read_sim(report) -> SimInfo:
             passed = _bool(t.get("pass"))
             if passed is None:
                 passed = _bool(t.get("passed"))
-            tests.append(SimTest(_str(t.get("test")) or _str(t.get("name")) or "?", passed,
-                                 _num(t.get("max_displacement_voxels")), _num(t.get("max_rotation_deg")),
-                                 _int(t.get("worst_piece"))))
+            tests.append(
+                SimTest(
+                    _str(t.get("test")) or _str(t.get("name")) or "?",
+                    passed,
+                    _num(t.get("max_displacement_voxels")),
+                    _num(t.get("max_rotation_deg")),
+                    _int(t.get("worst_piece")),
+                )
+            )
         steady = _bool(f.get("steady"))
         if steady is None and tests and all(t.passed is not None for t in tests):
             steady = all(t.passed for t in tests)
@@ -211,6 +242,9 @@ def read_sim(report) -> SimInfo:
     steady = _bool(data.get("steady"))
     if steady is None and forms and all(f.steady is not None for f in forms):
         steady = all(f.steady for f in forms)
-    params = {str(k): v for k, v in _dict(data.get("parameters")).items()
-              if isinstance(v, (int, float, str, bool))}
+    params = {
+        str(k): v
+        for k, v in _dict(data.get("parameters")).items()
+        if isinstance(v, (int, float, str, bool))
+    }
     return SimInfo(source, steady, forms, params)

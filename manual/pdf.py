@@ -6,6 +6,7 @@ without system fonts. Each Page of the document is exactly one PDF page; the
 layout keeps every block inside the page (figures shrink to the room left).
 The creation date is fixed so the same inputs give the same bytes.
 """
+
 from __future__ import annotations
 
 from datetime import datetime, timezone
@@ -16,15 +17,30 @@ from fpdf.fonts import FontFace
 
 from dissect.render.draw import font_path
 
-from .document import Animation, Cell, Contents, Document, Facts, Figure, Figures, Grid, Page, Para, Table
+from .document import (
+    Animation,
+    Cell,
+    Contents,
+    Document,
+    Facts,
+    Figure,
+    Figures,
+    Grid,
+    Page,
+    Para,
+    Table,
+)
 
 FIXED_DATE = datetime(2026, 1, 1, tzinfo=timezone.utc)
 FONT = "DejaVu"
 INK = (35, 35, 35)
 GREY = (110, 110, 110)
 STYLES = {  # style -> (size pt, bold, colour)
-    "body": (10.5, False, INK), "lead": (12.5, False, INK), "note": (9, False, GREY),
-    "warn": (10.5, True, (180, 30, 30)), "done": (11, True, (30, 120, 60)),
+    "body": (10.5, False, INK),
+    "lead": (12.5, False, INK),
+    "note": (9, False, GREY),
+    "warn": (10.5, True, (180, 30, 30)),
+    "done": (11, True, (30, 120, 60)),
 }
 
 
@@ -54,7 +70,7 @@ def _style(pdf: FPDF, style: str) -> float:
     size, bold, rgb = STYLES.get(style, STYLES["body"])
     pdf.set_font(FONT, "B" if bold else "", size)
     pdf.set_text_color(*rgb)
-    return size * 0.3528 * 1.45   # line height in mm
+    return size * 0.3528 * 1.45  # line height in mm
 
 
 def _swatch(pdf: FPDF, x: float, y: float, rgb, size: float = 4.0) -> None:
@@ -95,11 +111,18 @@ def _table(pdf: FPDF, b: Table) -> None:
     pdf.set_text_color(*INK)
     pdf.set_draw_color(190, 190, 190)
     pdf.set_line_width(0.2)
-    pdf.set_fill_color(255, 255, 255)   # the table fills rows with the current fill colour
+    pdf.set_fill_color(255, 255, 255)  # the table fills rows with the current fill colour
     widths = tuple(b.widths) if b.widths else None
     heading = FontFace(emphasis="BOLD", fill_color=(236, 236, 236))
-    with pdf.table(col_widths=widths, text_align="LEFT", line_height=4.6, headings_style=heading,
-                   padding=0.9, width=pdf.epw, cell_fill_mode="NONE") as t:
+    with pdf.table(
+        col_widths=widths,
+        text_align="LEFT",
+        line_height=4.6,
+        headings_style=heading,
+        padding=0.9,
+        width=pdf.epw,
+        cell_fill_mode="NONE",
+    ) as t:
         r = t.row()
         for h in b.header:
             r.cell(h)
@@ -135,7 +158,7 @@ def _figures(pdf: FPDF, out_dir: Path, b: Figures) -> None:
     gap = 4.0
     w = (pdf.epw - gap * (cols - 1)) / cols
     for start in range(0, len(b.items), cols):
-        row = b.items[start:start + cols]
+        row = b.items[start : start + cols]
         y = pdf.get_y()
         h = max(w * f.aspect for f in row)
         for j, f in enumerate(row):
@@ -156,7 +179,7 @@ def _grid(pdf: FPDF, out_dir: Path, b: Grid) -> None:
     gap = 3.0
     w = (pdf.epw - gap * (cols - 1)) / cols
     for start in range(0, len(b.cells), cols):
-        row: list[Cell] = b.cells[start:start + cols]
+        row: list[Cell] = b.cells[start : start + cols]
         y = pdf.get_y()
         h = max(w * c.aspect for c in row)
         bottom = y
@@ -212,9 +235,10 @@ def _page(pdf: FPDF, out_dir: Path, page: Page, links: dict) -> None:
         elif isinstance(b, Table):
             _table(pdf, b)
         elif isinstance(b, Figure):
-            later = page.blocks[i + 1:]
-            reserve = 12.0 * sum(1 for x in later if isinstance(x, Para)) + \
-                5.5 * sum(len(x.rows) for x in later if isinstance(x, Facts))
+            later = page.blocks[i + 1 :]
+            reserve = 12.0 * sum(1 for x in later if isinstance(x, Para)) + 5.5 * sum(
+                len(x.rows) for x in later if isinstance(x, Facts)
+            )
             _figure(pdf, out_dir, b, reserve)
         elif isinstance(b, Figures):
             _figures(pdf, out_dir, b)
@@ -223,7 +247,7 @@ def _page(pdf: FPDF, out_dir: Path, page: Page, links: dict) -> None:
         elif isinstance(b, Contents):
             _contents(pdf, b, links)
         elif isinstance(b, Animation):
-            continue   # HTML only
+            continue  # HTML only
         else:
             raise TypeError(f"unknown block {type(b).__name__}")
 

@@ -6,6 +6,7 @@ its removal direction. Reconfiguring from form k to form k+1 takes form k apart
 in list order, then builds form k+1 the same way. Directions are the puzzle's
 axis names (+x -x +y -y +z -z, +z up); all geometry stays in voxel units.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -25,13 +26,14 @@ class Move:
     travels in this step (insertion = opposite of removal). `present` are the
     pieces in the form besides `piece` at that moment (already placed, or
     still there)."""
-    kind: str                      # "place" | "insert" | "remove"
-    form: int                      # index into puzzle.forms
+
+    kind: str  # "place" | "insert" | "remove"
+    form: int  # index into puzzle.forms
     piece: int
     removal: str | None
     present: tuple[int, ...]
-    number: int                    # 1-based within its section
-    of: int                        # steps in the section
+    number: int  # 1-based within its section
+    of: int  # steps in the section
 
     @property
     def motion(self) -> str | None:
@@ -44,7 +46,7 @@ class Move:
 
 @dataclass(frozen=True)
 class Section:
-    kind: str          # "build" | "takeapart"
+    kind: str  # "build" | "takeapart"
     form: int
     moves: tuple[Move, ...]
 
@@ -64,13 +66,17 @@ def _checked_order(form, present: list[int]) -> tuple[list[tuple[int, str]], int
         raise InputError(f"form {form.name!r}: the disassembly list names piece {dup} twice")
     absent = [p for p in ids if p not in present]
     if absent:
-        raise InputError(f"form {form.name!r}: the disassembly list names piece {absent[0]}, "
-                         "which is not in the form")
+        raise InputError(
+            f"form {form.name!r}: the disassembly list names piece {absent[0]}, "
+            "which is not in the form"
+        )
     rest = [p for p in present if p not in ids]
     if len(rest) != 1:
-        raise InputError(f"form {form.name!r}: the disassembly list covers {len(ids)} of "
-                         f"{len(present)} pieces; a manual needs all but one "
-                         "(see `dissect verify`)")
+        raise InputError(
+            f"form {form.name!r}: the disassembly list covers {len(ids)} of "
+            f"{len(present)} pieces; a manual needs all but one "
+            "(see `dissect verify`)"
+        )
     return listed, rest[0]
 
 

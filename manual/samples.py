@@ -2,6 +2,7 @@
 pieces, a valid disassembly order, no solver needed). They are not
 interlocking; solver.samples.nested_cups() is the small interlocking one.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -19,7 +20,7 @@ def peeled_grid(n_pieces: int = 25, size=(8, 8, 8), seed: int = 0):
     rng = np.random.default_rng(seed)
     grid = np.zeros(tuple(size), np.int32)
     lo, hi = np.zeros(3, int), np.array(size, int)
-    cuts: list[tuple[np.ndarray, np.ndarray, int]] = []   # (lo, hi, direction index) per piece
+    cuts: list[tuple[np.ndarray, np.ndarray, int]] = []  # (lo, hi, direction index) per piece
     while len(cuts) < n_pieces - 1:
         sides = [d for d in range(6) if hi[d // 2] - lo[d // 2] >= 2]
         if not sides:
@@ -47,14 +48,15 @@ def peeled_grid(n_pieces: int = 25, size=(8, 8, 8), seed: int = 0):
     ids = rng.permutation(n_pieces) + 1
     order = []
     for (p_lo, p_hi, d), pid in zip(cuts, ids[:-1]):
-        grid[p_lo[0]:p_hi[0], p_lo[1]:p_hi[1], p_lo[2]:p_hi[2]] = pid
+        grid[p_lo[0] : p_hi[0], p_lo[1] : p_hi[1], p_lo[2] : p_hi[2]] = pid
         order.append((int(pid), DIR_NAMES[d]))
-    grid[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]] = ids[-1]
+    grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] = ids[-1]
     return grid, order
 
 
-def peeled(n_pieces: int = 25, size=(8, 8, 8), forms: int = 2, seed: int = 0,
-           voxel_size_mm: float = 10.0) -> Puzzle:
+def peeled(
+    n_pieces: int = 25, size=(8, 8, 8), forms: int = 2, seed: int = 0, voxel_size_mm: float = 10.0
+) -> Puzzle:
     """A peeled box as a puzzle; extra forms are the box rotated (solver.samples.make_puzzle)."""
     grid, order = peeled_grid(n_pieces, size, seed)
     return make_puzzle(grid, order, f"peeled{n_pieces}", forms, voxel_size_mm=voxel_size_mm)
@@ -70,5 +72,10 @@ def stack_and_row(n: int = 3, side: int = 4) -> Puzzle:
         stack[:, :, i] = i + 1
         row[:, i, :] = i + 1
     dis = [[(i, "+z") for i in range(n, 1, -1)], [(i, "+y") for i in range(n, 1, -1)]]
-    return from_label_grids([stack, row], ["stack", "row"], voxel_size_mm=8.0, disassembly=dis,
-                            meta={"sample": "stack_and_row"})
+    return from_label_grids(
+        [stack, row],
+        ["stack", "row"],
+        voxel_size_mm=8.0,
+        disassembly=dis,
+        meta={"sample": "stack_and_row"},
+    )

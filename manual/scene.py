@@ -14,6 +14,7 @@ step's camera.
 Coordinates: voxel units, +z up; a form's voxel (x, y, z) spans
 [x, x+1] x [y, y+1] x [z, z+1]. Pixel coordinates have y down.
 """
+
 from __future__ import annotations
 
 import functools
@@ -25,14 +26,22 @@ from PIL import Image, ImageDraw, ImageFont
 from scipy import ndimage
 
 from dissect.core.grid import DIR_INDEX, DIR_VECTORS
-from dissect.render.draw import Camera, View, draw_voxels, exposed_faces, font_path, mute, piece_color
+from dissect.render.draw import (
+    Camera,
+    View,
+    draw_voxels,
+    exposed_faces,
+    font_path,
+    mute,
+    piece_color,
+)
 
 BACKGROUND = (255, 255, 255)
-ARROW_RGB = (0, 0, 0)          # pure black: no face or outline is this dark (see tests)
+ARROW_RGB = (0, 0, 0)  # pure black: no face or outline is this dark (see tests)
 HALO_RGB = (255, 255, 255)
 GIZMO_RGB = (110, 110, 110)
 TAG_TEXT_RGB = (40, 40, 40)
-MUTE = 0.68                     # how far placed pieces fade toward grey
+MUTE = 0.68  # how far placed pieces fade toward grey
 
 # Candidate viewpoints: the four diagonals from above, then from below.
 # Azimuth 0 looks along +y (camera on the -y "front" side).
@@ -51,12 +60,14 @@ def view_name(camera: Camera) -> str:
 
 # ------------------------------------------------------------------ faces
 
+
 @dataclass
 class Faces:
     """Exposed unit faces in world voxel coordinates (see render.exposed_faces)."""
-    corners: np.ndarray   # (n, 4, 3) float
-    dirs: np.ndarray      # (n,) direction index of the outward normal
-    labels: np.ndarray    # (n,) piece id
+
+    corners: np.ndarray  # (n, 4, 3) float
+    dirs: np.ndarray  # (n,) direction index of the outward normal
+    labels: np.ndarray  # (n,) piece id
 
     @staticmethod
     def of(labels: np.ndarray) -> "Faces":
@@ -66,9 +77,11 @@ class Faces:
         return Faces(self.corners + np.asarray(offset, float), self.dirs, self.labels)
 
     def __add__(self, other: "Faces") -> "Faces":
-        return Faces(np.concatenate([self.corners, other.corners]),
-                     np.concatenate([self.dirs, other.dirs]),
-                     np.concatenate([self.labels, other.labels]))
+        return Faces(
+            np.concatenate([self.corners, other.corners]),
+            np.concatenate([self.dirs, other.dirs]),
+            np.concatenate([self.labels, other.labels]),
+        )
 
     def __len__(self):
         return len(self.dirs)
@@ -97,6 +110,7 @@ def static_faces(labels: np.ndarray, present) -> Faces:
 
 # --------------------------------------------------------------- geometry
 
+
 def gap_voxels(dims) -> int:
     """Clearance between a slid-out piece and the rest: about 0.4 of the
     form's largest side, at least 3 voxels, so the arrow has room."""
@@ -117,8 +131,9 @@ def clear_shift(piece_vox: np.ndarray, rest_vox: np.ndarray, removal: str, gap: 
     return max(gap, need)
 
 
-def arrow_segment(piece_vox: np.ndarray, rest_vox: np.ndarray, removal: str, shift: int,
-                  motion: str) -> tuple[np.ndarray, np.ndarray]:
+def arrow_segment(
+    piece_vox: np.ndarray, rest_vox: np.ndarray, removal: str, shift: int, motion: str
+) -> tuple[np.ndarray, np.ndarray]:
     """3D start and end (voxel units) of the arrow: in the gap between the
     rest's face and the slid-out piece's near face, through the piece's
     cross-section centre, pointing along `motion`."""
@@ -133,8 +148,8 @@ def arrow_segment(piece_vox: np.ndarray, rest_vox: np.ndarray, removal: str, shi
         near = float(piece_vox[:, ax].max() + 1 - shift)
     inset = 0.15 * abs(near - rest_face)
     a, b = centre.copy(), centre.copy()
-    a[ax] = rest_face + sign * inset      # assembly side
-    b[ax] = near - sign * inset           # piece side
+    a[ax] = rest_face + sign * inset  # assembly side
+    b[ax] = near - sign * inset  # piece side
     return (a, b) if motion == removal else (b, a)
 
 
@@ -153,6 +168,7 @@ def exit_segment(piece_vox: np.ndarray, removal: str, gap: int) -> tuple[np.ndar
 
 
 # ---------------------------------------------------------------- buffers
+
 
 def id_buffer(view: View, faces: Faces) -> np.ndarray:
     """(h, w) int32 index of the face seen at each pixel (-1: background),
@@ -174,14 +190,20 @@ def id_buffer(view: View, faces: Faces) -> np.ndarray:
 
 @dataclass
 class Visibility:
-    piece_px: float      # fraction of the moving piece's pixels not hidden (slid out)
-    slot_px: float       # the same with the piece in place (can one see where it goes)
-    faces: float         # fraction of all its exposed faces that show at all (slid out)
-    arrow: float         # projected length of a unit step along the motion, 0..1
+    piece_px: float  # fraction of the moving piece's pixels not hidden (slid out)
+    slot_px: float  # the same with the piece in place (can one see where it goes)
+    faces: float  # fraction of all its exposed faces that show at all (slid out)
+    arrow: float  # projected length of a unit step along the motion, 0..1
 
     def score(self, same_as_previous: bool, above: bool) -> float:
-        return (0.35 * self.piece_px + 0.2 * self.slot_px + 0.15 * self.faces + 0.2 * self.arrow
-                + 0.12 * same_as_previous + 0.04 * above)
+        return (
+            0.35 * self.piece_px
+            + 0.2 * self.slot_px
+            + 0.15 * self.faces
+            + 0.2 * self.arrow
+            + 0.12 * same_as_previous
+            + 0.04 * above
+        )
 
 
 def _visible(view: View, rest: Faces, moving: Faces) -> tuple[float, float, np.ndarray]:
@@ -204,6 +226,7 @@ def projected_length(camera: Camera, direction: str) -> float:
 
 
 # --------------------------------------------------------------- drawing
+
 
 @functools.lru_cache(maxsize=32)
 def _font(px: int) -> ImageFont.FreeTypeFont:
@@ -229,8 +252,15 @@ def draw_arrow(draw: ImageDraw.ImageDraw, p0, p1, scale: float) -> None:
     head = min(30.0 * scale, 0.55 * length)
     half_head, half_shaft = 0.62 * head, max(0.2 * head, 3.2 * scale)
     base = p1 - u * head
-    poly = [p0 + n * half_shaft, base + n * half_shaft, base + n * half_head, p1,
-            base - n * half_head, base - n * half_shaft, p0 - n * half_shaft]
+    poly = [
+        p0 + n * half_shaft,
+        base + n * half_shaft,
+        base + n * half_head,
+        p1,
+        base - n * half_head,
+        base - n * half_shaft,
+        p0 - n * half_shaft,
+    ]
     pts = [tuple(p) for p in poly]
     halo = max(2, int(round(3 * scale)))
     draw.line(pts + [pts[0]], fill=HALO_RGB, width=2 * halo, joint="curve")
@@ -254,9 +284,15 @@ def draw_tag(draw: ImageDraw.ImageDraw, centre, text: str, rgb, scale: float) ->
     """Round white tag with the piece id, ringed in the piece colour."""
     r = 19 * scale * (1 + 0.25 * max(0, len(text) - 2))
     c = np.asarray(centre, float)
-    draw.ellipse([c[0] - r, c[1] - r, c[0] + r, c[1] + r], fill=(255, 255, 255), outline=rgb,
-                 width=max(2, int(4 * scale)))
-    draw.text(tuple(c), text, fill=TAG_TEXT_RGB, font=bold_font(max(8, int(21 * scale))), anchor="mm")
+    draw.ellipse(
+        [c[0] - r, c[1] - r, c[0] + r, c[1] + r],
+        fill=(255, 255, 255),
+        outline=rgb,
+        width=max(2, int(4 * scale)),
+    )
+    draw.text(
+        tuple(c), text, fill=TAG_TEXT_RGB, font=bold_font(max(8, int(21 * scale))), anchor="mm"
+    )
 
 
 def _tag_point(mask: np.ndarray) -> np.ndarray | None:
@@ -268,8 +304,16 @@ def _tag_point(mask: np.ndarray) -> np.ndarray | None:
     return np.array([x + 0.5, y + 0.5])
 
 
-def paint(faces: Faces, colors: dict, camera: Camera, bounds, size, supersample: int = 2,
-          extras=None, scale: float | None = None) -> tuple[Image.Image, View]:
+def paint(
+    faces: Faces,
+    colors: dict,
+    camera: Camera,
+    bounds,
+    size,
+    supersample: int = 2,
+    extras=None,
+    scale: float | None = None,
+) -> tuple[Image.Image, View]:
     """Render `faces` with solver.render.draw_voxels into a new image, framed on
     `bounds` (lo, hi); `scale` (pixels per voxel) overrides the fitted zoom.
     `extras` = {"under"/"over": f(draw, view, ss)} draws on the supersampled
@@ -291,14 +335,16 @@ def paint(faces: Faces, colors: dict, camera: Camera, bounds, size, supersample:
 
 # ------------------------------------------------------------ step shots
 
+
 @dataclass
 class Shot:
     """A rendered step: the image plus what a test or a page needs to know."""
+
     image: Image.Image
     camera: Camera
-    shift: np.ndarray                 # (3,) voxels the moving piece is drawn away from its place
-    arrow_px: list | None             # [[x0, y0], [x1, y1]] in image pixels, or None
-    arrow_3d: list | None             # the same in voxel coordinates
+    shift: np.ndarray  # (3,) voxels the moving piece is drawn away from its place
+    arrow_px: list | None  # [[x0, y0], [x1, y1]] in image pixels, or None
+    arrow_3d: list | None  # the same in voxel coordinates
     tag_px: list | None
     scores: dict = field(default_factory=dict)
 
@@ -309,14 +355,22 @@ def union_bounds(*boxes):
     return lo, hi
 
 
-def shoot_move(labels: np.ndarray, move, size=(1000, 760), previous: Camera | None = None,
-               probe_size=(220, 168), supersample: int = 2) -> Shot:
+def shoot_move(
+    labels: np.ndarray,
+    move,
+    size=(1000, 760),
+    previous: Camera | None = None,
+    probe_size=(220, 168),
+    supersample: int = 2,
+) -> Shot:
     """Render one manual step (plan.Move) of the form whose grid is `labels`."""
     pid = move.piece
     rest = static_faces(labels, move.present)
     piece = piece_faces(labels, pid)
     piece_vox = np.argwhere(labels == pid)
-    rest_vox = np.argwhere(np.isin(labels, list(move.present))) if move.present else np.zeros((0, 3), int)
+    rest_vox = (
+        np.argwhere(np.isin(labels, list(move.present))) if move.present else np.zeros((0, 3), int)
+    )
     form_box = (np.zeros(3), np.array(labels.shape, float))
     colors = {p: mute(piece_color(p), MUTE) for p in move.present}
     colors[pid] = piece_color(pid)
@@ -340,16 +394,25 @@ def shoot_move(labels: np.ndarray, move, size=(1000, 760), previous: Camera | No
         pview = View(cam, bounds[0], bounds[1], probe_size)
         vis_px, vis_faces, mask = _visible(pview, rest, moving)
         if move.kind != "insert":
-            vis = Visibility(vis_px, vis_px, vis_faces, 1.0 if seg is None else projected_length(cam, move.motion))
+            vis = Visibility(
+                vis_px,
+                vis_px,
+                vis_faces,
+                1.0 if seg is None else projected_length(cam, move.motion),
+            )
         else:
             slot_px, _, _ = _visible(pview, rest, piece)
             vis = Visibility(vis_px, slot_px, vis_faces, projected_length(cam, move.motion))
         sc = vis.score(previous is not None and cam == previous, cam.elevation >= 0)
         if sc > best_score + 1e-9:
             best, best_score, best_mask = cam, sc, mask
-            scores = {"piece_visible": round(vis.piece_px, 4), "slot_visible": round(vis.slot_px, 4),
-                      "faces_visible": round(vis.faces, 4), "arrow_length": round(vis.arrow, 4),
-                      "score": round(sc, 4)}
+            scores = {
+                "piece_visible": round(vis.piece_px, 4),
+                "slot_visible": round(vis.slot_px, 4),
+                "faces_visible": round(vis.faces, 4),
+                "arrow_length": round(vis.arrow, 4),
+                "score": round(sc, 4),
+            }
 
     k = size[0] / 1000.0
     tag = _tag_point(best_mask)
@@ -367,18 +430,33 @@ def shoot_move(labels: np.ndarray, move, size=(1000, 760), previous: Camera | No
         if tag_px is not None:
             draw_tag(draw, tag_px * ss, str(pid), piece_color(pid), k * ss)
 
-    img, _ = paint(rest + moving, colors, best, bounds, size, supersample, {"under": under, "over": over})
-    return Shot(img, best, shift, out.get("arrow"),
-                None if seg is None else [np.round(seg[0], 4).tolist(), np.round(seg[1], 4).tolist()],
-                None if tag_px is None else np.round(tag_px, 2).tolist(), scores)
+    img, _ = paint(
+        rest + moving, colors, best, bounds, size, supersample, {"under": under, "over": over}
+    )
+    return Shot(
+        img,
+        best,
+        shift,
+        out.get("arrow"),
+        None if seg is None else [np.round(seg[0], 4).tolist(), np.round(seg[1], 4).tolist()],
+        None if tag_px is None else np.round(tag_px, 2).tolist(),
+        scores,
+    )
 
 
-def render_form(labels: np.ndarray, size=(700, 560), camera: Camera = DEFAULT_CAMERA,
-                supersample: int = 2) -> Image.Image:
+def render_form(
+    labels: np.ndarray, size=(700, 560), camera: Camera = DEFAULT_CAMERA, supersample: int = 2
+) -> Image.Image:
     """An assembled form, every piece in its own colour."""
     ids = [int(v) for v in np.unique(labels) if v > 0]
-    img, _ = paint(Faces.of(labels), {p: piece_color(p) for p in ids}, camera,
-                   (np.zeros(3), np.array(labels.shape, float)), size, supersample)
+    img, _ = paint(
+        Faces.of(labels),
+        {p: piece_color(p) for p in ids},
+        camera,
+        (np.zeros(3), np.array(labels.shape, float)),
+        size,
+        supersample,
+    )
     return img
 
 
@@ -389,7 +467,9 @@ def _piece_grid(voxels: np.ndarray, pid: int) -> np.ndarray:
     return grid
 
 
-def common_scale(pieces_voxels, size, camera: Camera = DEFAULT_CAMERA, margin: float = 0.08) -> float:
+def common_scale(
+    pieces_voxels, size, camera: Camera = DEFAULT_CAMERA, margin: float = 0.08
+) -> float:
     """Pixels per voxel at which the largest piece (as seen by `camera`) just fits
     `size`: one scale for the whole parts list, so sizes compare at a glance."""
     fits = []
@@ -399,11 +479,24 @@ def common_scale(pieces_voxels, size, camera: Camera = DEFAULT_CAMERA, margin: f
     return min(fits)
 
 
-def render_piece(voxels: np.ndarray, pid: int, size=(400, 300), camera: Camera = DEFAULT_CAMERA,
-                 scale: float | None = None, supersample: int = 2) -> Image.Image:
+def render_piece(
+    voxels: np.ndarray,
+    pid: int,
+    size=(400, 300),
+    camera: Camera = DEFAULT_CAMERA,
+    scale: float | None = None,
+    supersample: int = 2,
+) -> Image.Image:
     """One piece alone, centred; `scale` (pixels per voxel, see common_scale)
     keeps all parts at one scale."""
     grid = _piece_grid(voxels, pid)
-    img, _ = paint(Faces.of(grid), {pid: piece_color(pid)}, camera,
-                   (np.zeros(3), np.array(grid.shape, float)), size, supersample, scale=scale)
+    img, _ = paint(
+        Faces.of(grid),
+        {pid: piece_color(pid)},
+        camera,
+        (np.zeros(3), np.array(grid.shape, float)),
+        size,
+        supersample,
+        scale=scale,
+    )
     return img

@@ -6,6 +6,7 @@ the whole manual is written (dissect.io.staged_output), so a failure leaves
 DIR as it was. `manual.json` indexes the pages and, per step, the camera, the
 arrow (image pixels and voxel coordinates) and the view scores.
 """
+
 from __future__ import annotations
 
 import math
@@ -36,8 +37,10 @@ def _cross_check(puzzle, fab, sim) -> list[str]:
     if fab is not None and fab.pieces:
         ids = set(puzzle.ids)
         if set(fab.pieces) != ids:
-            out.append(f"the fab manifest lists pieces {sorted(fab.pieces)[:8]}, the puzzle has "
-                       f"{len(ids)} pieces {sorted(ids)[:8]}: was it made from this puzzle?")
+            out.append(
+                f"the fab manifest lists pieces {sorted(fab.pieces)[:8]}, the puzzle has "
+                f"{len(ids)} pieces {sorted(ids)[:8]}: was it made from this puzzle?"
+            )
     if sim is not None and sim.forms:
         names = {f.name for f in puzzle.forms}
         unknown = [f.name for f in sim.forms if f.name not in names]
@@ -46,8 +49,16 @@ def _cross_check(puzzle, fab, sim) -> list[str]:
     return out
 
 
-def write_manual(puzzle, out_dir, fab_dir=None, sim_report=None, gif: bool = False, progress=None,
-                 title: str | None = None, image_width: int = 1000) -> dict:
+def write_manual(
+    puzzle,
+    out_dir,
+    fab_dir=None,
+    sim_report=None,
+    gif: bool = False,
+    progress=None,
+    title: str | None = None,
+    image_width: int = 1000,
+) -> dict:
     """Write the manual of `puzzle` (a solver.puzzle.Puzzle or a path) into `out_dir`.
 
     fab_dir: the output directory of `dissect fab` (reads its manifest.json).
@@ -72,8 +83,10 @@ def write_manual(puzzle, out_dir, fab_dir=None, sim_report=None, gif: bool = Fal
     for si, sec in enumerate(sections):
         for m, b in zip(sec.moves, blocked[si]):
             if b:
-                warnings.append(f"{C.section_title(puzzle, sec)}, step {m.number}: piece {m.piece} is blocked "
-                                f"along {m.removal}")
+                warnings.append(
+                    f"{C.section_title(puzzle, sec)}, step {m.number}: piece {m.piece} is blocked "
+                    f"along {m.removal}"
+                )
     report = verify(puzzle)
 
     n_steps = sum(len(s.moves) for s in sections)
@@ -100,14 +113,21 @@ def write_manual(puzzle, out_dir, fab_dir=None, sim_report=None, gif: bool = Fal
         cover = []
         for k, form in enumerate(puzzle.forms):
             cw = max(300, int(w * 0.8))
-            cover.append(save(render_form(form.labels, (cw, int(round(cw * COVER_ASPECT)))), f"form-{k + 1}.png"))
+            cover.append(
+                save(
+                    render_form(form.labels, (cw, int(round(cw * COVER_ASPECT)))),
+                    f"form-{k + 1}.png",
+                )
+            )
             tick(f"cover {form.name}")
         pw = max(240, int(w * 0.48))
         part_size = (pw, int(round(pw * PART_ASPECT)))
         scale = common_scale([p.placed(0) for p in puzzle.pieces], part_size)
         parts = {}
         for p in puzzle.pieces:
-            parts[p.id] = save(render_piece(p.placed(0), p.id, part_size, scale=scale), f"part-{p.id:02d}.png")
+            parts[p.id] = save(
+                render_piece(p.placed(0), p.id, part_size, scale=scale), f"part-{p.id:02d}.png"
+            )
             tick(f"piece {p.id}")
 
         shots, steps_index = [], []
@@ -121,40 +141,102 @@ def write_manual(puzzle, out_dir, fab_dir=None, sim_report=None, gif: bool = Fal
                 prev = shot.camera
                 page += 1
                 src = save(shot.image, f"step-{si + 1:02d}-{m.number:02d}.png")
-                row.append({"src": src, "aspect": step_size[1] / step_size[0], "view": view_name(shot.camera),
-                            "blocked": b})
-                recs.append({"page": page, "image": src, "kind": m.kind, "piece": m.piece, "removal": m.removal,
-                             "motion": m.motion, "present": list(m.present), "number": m.number, "of": m.of,
-                             "camera": {"azimuth": shot.camera.azimuth, "elevation": shot.camera.elevation},
-                             "view": view_name(shot.camera),
-                             "arrow_px": None if shot.arrow_px is None else np.round(shot.arrow_px, 2).tolist(),
-                             "arrow_voxels": shot.arrow_3d, "shift_voxels": shot.shift.astype(int).tolist(),
-                             "tag_px": shot.tag_px, "view_scores": shot.scores, "blocked": b})
+                row.append(
+                    {
+                        "src": src,
+                        "aspect": step_size[1] / step_size[0],
+                        "view": view_name(shot.camera),
+                        "blocked": b,
+                    }
+                )
+                recs.append(
+                    {
+                        "page": page,
+                        "image": src,
+                        "kind": m.kind,
+                        "piece": m.piece,
+                        "removal": m.removal,
+                        "motion": m.motion,
+                        "present": list(m.present),
+                        "number": m.number,
+                        "of": m.of,
+                        "camera": {
+                            "azimuth": shot.camera.azimuth,
+                            "elevation": shot.camera.elevation,
+                        },
+                        "view": view_name(shot.camera),
+                        "arrow_px": None
+                        if shot.arrow_px is None
+                        else np.round(shot.arrow_px, 2).tolist(),
+                        "arrow_voxels": shot.arrow_3d,
+                        "shift_voxels": shot.shift.astype(int).tolist(),
+                        "tag_px": shot.tag_px,
+                        "view_scores": shot.scores,
+                        "blocked": b,
+                    }
+                )
                 tick(f"{sec.kind} {puzzle.forms[sec.form].name} step {m.number}/{m.of}")
             shots.append(row)
-            steps_index.append({"kind": sec.kind, "form": puzzle.forms[sec.form].name,
-                                "title": C.section_title(puzzle, sec), "steps": recs})
+            steps_index.append(
+                {
+                    "kind": sec.kind,
+                    "form": puzzle.forms[sec.form].name,
+                    "title": C.section_title(puzzle, sec),
+                    "steps": recs,
+                }
+            )
 
         gif_name = None
         if gif:
             from .animation import write_gif
+
             gif_name = "reconfigure.gif"
             gw = max(320, w // 2)
-            write_gif(puzzle, sections, tmp / gif_name, size=(gw, int(round(gw * 0.8))),
-                      progress=None if progress is None else
-                      (lambda j, n: progress(done[0], total, f"animation {j}/{n} moves")))
+            write_gif(
+                puzzle,
+                sections,
+                tmp / gif_name,
+                size=(gw, int(round(gw * 0.8))),
+                progress=None
+                if progress is None
+                else (lambda j, n: progress(done[0], total, f"animation {j}/{n} moves")),
+            )
             tick("reconfigure.gif")
-        doc = C.compose(puzzle, title, sections,
-                        {"cover": cover, "cover_aspect": COVER_ASPECT, "parts": parts, "part_aspect": PART_ASPECT,
-                         "steps": shots, "gif": gif_name}, report, fab, sim, warnings)
+        doc = C.compose(
+            puzzle,
+            title,
+            sections,
+            {
+                "cover": cover,
+                "cover_aspect": COVER_ASPECT,
+                "parts": parts,
+                "part_aspect": PART_ASPECT,
+                "steps": shots,
+                "gif": gif_name,
+            },
+            report,
+            fab,
+            sim,
+            warnings,
+        )
         pages = write_pdf(doc, tmp)
         tick("manual.pdf")
         write_html(doc, tmp)
         tick("manual.html")
-        index = {"title": title, "pages": pages, "pdf": "manual.pdf", "html": "manual.html", "gif": gif_name,
-                 "valid": report["valid"], "inputs": {"fab": None if fab is None else fab.path,
-                                                       "sim": None if sim is None else sim.source},
-                 "sections": steps_index, "warnings": warnings}
+        index = {
+            "title": title,
+            "pages": pages,
+            "pdf": "manual.pdf",
+            "html": "manual.html",
+            "gif": gif_name,
+            "valid": report["valid"],
+            "inputs": {
+                "fab": None if fab is None else fab.path,
+                "sim": None if sim is None else sim.source,
+            },
+            "sections": steps_index,
+            "warnings": warnings,
+        }
         (tmp / "manual.json").write_text(jsonfmt.dumps(index), encoding="utf-8")
         tick("manual.json")
 
@@ -170,7 +252,18 @@ def write_manual(puzzle, out_dir, fab_dir=None, sim_report=None, gif: bool = Fal
     def full(rel):
         return None if rel is None else str(out_dir / rel)
 
-    steps = [dict(r, image=full(r["image"]), section=s["title"]) for s in steps_index for r in s["steps"]]
-    return {"dir": str(out_dir), "pdf": full("manual.pdf"), "html": full("manual.html"), "gif": full(gif_name),
-            "index": full("manual.json"), "images": [full(f"images/{n}") for n in written], "pages": pages,
-            "steps": steps, "valid": report["valid"], "warnings": warnings}
+    steps = [
+        dict(r, image=full(r["image"]), section=s["title"]) for s in steps_index for r in s["steps"]
+    ]
+    return {
+        "dir": str(out_dir),
+        "pdf": full("manual.pdf"),
+        "html": full("manual.html"),
+        "gif": full(gif_name),
+        "index": full("manual.json"),
+        "images": [full(f"images/{n}") for n in written],
+        "pages": pages,
+        "steps": steps,
+        "valid": report["valid"],
+        "warnings": warnings,
+    }

@@ -53,6 +53,7 @@ calls per piece and step).
 
 Units: millimetres, kilograms, seconds; forces in mN (kg mm / s^2).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -62,32 +63,33 @@ import numpy as np
 
 def pad_force_mn(area_faces: float, voxel_mm: float, pressure_kpa: float) -> float:
     """Force on `area_faces` voxel faces at `pressure_kpa`: kPa x mm^2 = mN."""
-    return pressure_kpa * area_faces * voxel_mm ** 2
+    return pressure_kpa * area_faces * voxel_mm**2
 
 
 @dataclass
 class FitPads:
     """The friction patches of one form (arrays over the P confined pads) and
     the factored deadbeat solve of their network (see the module doc)."""
-    owner: np.ndarray        # (P,) int, index into the form's bodies
-    other: np.ndarray        # (P,) int
-    centre_mm: np.ndarray    # (P, 3) the pad's centre on its plane, form mm
-    axis: np.ndarray         # (P,) int, normal axis
-    tangent: np.ndarray      # (P, 2) int, the two tangential axes (increasing)
-    sign: np.ndarray         # (P,) +1: the owner lies on the -axis side
-    side_vox: np.ndarray     # (P, 2) pad size along the tangential axes, voxels
-    window: np.ndarray       # (P, S, S) the other piece's cells around the pad (geometry.face_windows)
-    margin: int              # voxels the window reaches beyond the pad
-    limit_mn: np.ndarray     # (P,) mu * p * area: the largest friction force
-    area_faces: np.ndarray   # (P,) voxel faces
-    jacobian: np.ndarray     # (2P, 6n) patch_jacobian
-    mass_kg: np.ndarray      # (n,) the pieces' masses
-    inertia: np.ndarray      # (n, 3, 3) their inertia tensors (form axes, kg mm^2)
-    solves: dict = field(default_factory=dict)   # held body index or None -> deadbeat_factors
+
+    owner: np.ndarray  # (P,) int, index into the form's bodies
+    other: np.ndarray  # (P,) int
+    centre_mm: np.ndarray  # (P, 3) the pad's centre on its plane, form mm
+    axis: np.ndarray  # (P,) int, normal axis
+    tangent: np.ndarray  # (P, 2) int, the two tangential axes (increasing)
+    sign: np.ndarray  # (P,) +1: the owner lies on the -axis side
+    side_vox: np.ndarray  # (P, 2) pad size along the tangential axes, voxels
+    window: np.ndarray  # (P, S, S) the other piece's cells around the pad (geometry.face_windows)
+    margin: int  # voxels the window reaches beyond the pad
+    limit_mn: np.ndarray  # (P,) mu * p * area: the largest friction force
+    area_faces: np.ndarray  # (P,) voxel faces
+    jacobian: np.ndarray  # (2P, 6n) patch_jacobian
+    mass_kg: np.ndarray  # (n,) the pieces' masses
+    inertia: np.ndarray  # (n, 3, 3) their inertia tensors (form axes, kg mm^2)
+    solves: dict = field(default_factory=dict)  # held body index or None -> deadbeat_factors
     # (P, 2, 2) bool: [pad, tangent k, 0 = -, 1 = +]: the owner has a face on
     # the other piece in that direction (pushed that way, it presses on it)
     touches: np.ndarray | None = None
-    gap_mm: float = 0.0      # the clearance between touching boxes
+    gap_mm: float = 0.0  # the clearance between touching boxes
 
     def __len__(self) -> int:
         return len(self.owner)
@@ -100,9 +102,13 @@ class FitPads:
             inv_mass = np.zeros((6 * n, 6 * n))
             for j in range(n):
                 f = 1e-3 if j == held else 1.0
-                inv_mass[6 * j:6 * j + 3, 6 * j:6 * j + 3] = np.eye(3) * f / self.mass_kg[j]
-                inv_mass[6 * j + 3:6 * j + 6, 6 * j + 3:6 * j + 6] = np.linalg.inv(self.inertia[j]) * f
-            self.solves[held] = deadbeat_factors(self.jacobian, inv_mass, np.repeat(self.limit_mn, 2))
+                inv_mass[6 * j : 6 * j + 3, 6 * j : 6 * j + 3] = np.eye(3) * f / self.mass_kg[j]
+                inv_mass[6 * j + 3 : 6 * j + 6, 6 * j + 3 : 6 * j + 6] = (
+                    np.linalg.inv(self.inertia[j]) * f
+                )
+            self.solves[held] = deadbeat_factors(
+                self.jacobian, inv_mass, np.repeat(self.limit_mn, 2)
+            )
         return self.solves[held]
 
 
@@ -112,8 +118,14 @@ def _skew(r: np.ndarray) -> np.ndarray:
     return np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
 
 
-def patch_jacobian(bodies, centre_mm: np.ndarray, tangent: np.ndarray, owner: np.ndarray,
-                   other: np.ndarray, voxel_mm: float) -> np.ndarray:
+def patch_jacobian(
+    bodies,
+    centre_mm: np.ndarray,
+    tangent: np.ndarray,
+    owner: np.ndarray,
+    other: np.ndarray,
+    voxel_mm: float,
+) -> np.ndarray:
     """(2P, 6n): tangential velocity of each patch point on the owner relative
     to the same point on the other piece, per piece velocity (v, omega) in
     the form frame (v + omega x r = v - S(r) omega)."""
@@ -123,12 +135,14 @@ def patch_jacobian(bodies, centre_mm: np.ndarray, tangent: np.ndarray, owner: np
     for i in range(P):
         for j, sgn in ((owner[i], 1.0), (other[i], -1.0)):
             S = _skew(centre_mm[i] - bodies[j].mass.centroid * voxel_mm)
-            J[i, :, 6 * j:6 * j + 3] += sgn * eye[tangent[i]]
-            J[i, :, 6 * j + 3:6 * j + 6] -= sgn * S[tangent[i]]
+            J[i, :, 6 * j : 6 * j + 3] += sgn * eye[tangent[i]]
+            J[i, :, 6 * j + 3 : 6 * j + 6] -= sgn * S[tangent[i]]
     return J.reshape(2 * P, 6 * n)
 
 
-def deadbeat_factors(J: np.ndarray, inv_mass: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def deadbeat_factors(
+    J: np.ndarray, inv_mass: np.ndarray, weight: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """(U, V) with U @ V.T = G = W A (A W A)^+, A = J M^-1 J^T, W = diag(weight):
     the patch forces f = -G b of least sum f^2 / weight with A f = b wherever
     b is a displacement the pieces can make (A f = b then holds exactly)."""
@@ -141,8 +155,15 @@ def deadbeat_factors(J: np.ndarray, inv_mass: np.ndarray, weight: np.ndarray) ->
     return WA @ (Q[:, keep] / lam[keep]), Q[:, keep]
 
 
-def build_fit(bodies, pads, windows: np.ndarray, params, voxel_mm: float, held: int | None = None,
-              touching: set | None = None) -> FitPads:
+def build_fit(
+    bodies,
+    pads,
+    windows: np.ndarray,
+    params,
+    voxel_mm: float,
+    held: int | None = None,
+    touching: set | None = None,
+) -> FitPads:
     """FitPads from the confined pads. `bodies`: the form's sim.model.Body
     list (mass, centroid, inertia tensor in form axes); `params`: SimParams
     (friction, fit pressure, fit window); `held`: index of the body a hand
@@ -159,12 +180,30 @@ def build_fit(bodies, pads, windows: np.ndarray, params, voxel_mm: float, held: 
     area = np.array([p.area for p in pads], float)
     limit = params.friction * pad_force_mn(area, voxel_mm, params.fit_pressure_kpa)
     J = patch_jacobian(bodies, centre, tangent, owner, other, voxel_mm)
-    fit = FitPads(owner, other, centre, axis, tangent, np.array([p.sign for p in pads], int), side,
-                  windows, int(params.fit_window_vox), limit, area, J,
-                  np.array([b.mass.mass_kg for b in bodies]), np.stack([b.mass.inertia_kg_mm2 for b in bodies]))
+    fit = FitPads(
+        owner,
+        other,
+        centre,
+        axis,
+        tangent,
+        np.array([p.sign for p in pads], int),
+        side,
+        windows,
+        int(params.fit_window_vox),
+        limit,
+        area,
+        J,
+        np.array([b.mass.mass_kg for b in bodies]),
+        np.stack([b.mass.inertia_kg_mm2 for b in bodies]),
+    )
     touching = touching or set()
-    fit.touches = np.array([[[(p.owner, p.other, int(t), sg) in touching for sg in (-1, 1)] for t in tg]
-                            for p, tg in zip(pads, tangent)], bool).reshape(-1, 2, 2)
+    fit.touches = np.array(
+        [
+            [[(p.owner, p.other, int(t), sg) in touching for sg in (-1, 1)] for t in tg]
+            for p, tg in zip(pads, tangent)
+        ],
+        bool,
+    ).reshape(-1, 2, 2)
     fit.gap_mm = float(params.clearance_vox) * voxel_mm
     for h in (None, held):
         fit.factors(h)
@@ -196,8 +235,8 @@ def overlap_fraction(fit: FitPads, shift_vox: np.ndarray, sel=slice(None)) -> np
     cells = np.arange(S)[None, :]
     out = []
     for k in range(2):
-        lo = fit.margin + shift_vox[:, k:k + 1]
-        hi = lo + side[:, k:k + 1]
+        lo = fit.margin + shift_vox[:, k : k + 1]
+        hi = lo + side[:, k : k + 1]
         out.append(np.clip(np.minimum(hi, cells + 1) - np.maximum(lo, cells), 0.0, 1.0))
     touching = np.einsum("pi,pij,pj->p", out[0], window, out[1])
     return touching / (side[:, 0] * side[:, 1])
@@ -216,7 +255,7 @@ def _ramp(x: np.ndarray, start: float, end: float) -> np.ndarray:
     return np.clip((end - x) * (1.0 / (end - start)), 0.0, 1.0)
 
 
-TOUCH_STEP = 1e-3       # voxels: anchor motion below this keeps a patch's overlap fraction
+TOUCH_STEP = 1e-3  # voxels: anchor motion below this keeps a patch's overlap fraction
 
 
 class FitFriction:
@@ -230,7 +269,7 @@ class FitFriction:
         self.fit = fit
         model = world.model
         self.bids = [world.bodies[b.pid] for b in model.bodies]
-        self.axes_T = np.stack([b.axes.T for b in model.bodies])            # body -> form axes
+        self.axes_T = np.stack([b.axes.T for b in model.bodies])  # body -> form axes
         self.centroid = np.stack([b.mass.centroid * model.voxel_mm for b in model.bodies])
         self.voxel_mm = model.voxel_mm
         self.dt = world.dt
@@ -240,12 +279,12 @@ class FitFriction:
         self.gain = float(p.fit_gain)
         self.creep = min(1.0, self.dt / p.fit_creep_s) if p.fit_creep_s > 0 else 0.0
         self.creep_below = float(p.fit_creep_below)
-        self.anchor = np.zeros((len(fit), 2))     # tangential offset (mm) where the patch is at rest
-        self.touch = np.ones(len(fit))            # overlap fraction at the anchor
+        self.anchor = np.zeros((len(fit), 2))  # tangential offset (mm) where the patch is at rest
+        self.touch = np.ones(len(fit))  # overlap fraction at the anchor
         self._touch_at = np.zeros((len(fit), 2))  # the anchors `touch` was computed at
         rows = np.arange(len(fit))
         self._rows = rows
-        self._cols = np.concatenate([fit.tangent, fit.axis[:, None]], 1)   # (P, 3) axis indices
+        self._cols = np.concatenate([fit.tangent, fit.axis[:, None]], 1)  # (P, 3) axis indices
         # incidence: +1 at the owner, -1 at the other (forces on the owner are +F)
         D = np.zeros((len(fit), len(self.bids)))
         D[rows, fit.owner] = 1.0
@@ -282,25 +321,31 @@ class FitFriction:
     def apply(self) -> None:
         f = self.fit
         pos, Rb, vel, omg = self._state()
-        R = Rb @ self.axes_T                                   # form -> world, per piece
+        R = Rb @ self.axes_T  # form -> world, per piece
         t = pos - (R @ self.centroid[:, :, None])[:, :, 0]
         D, rows = self.D, self._rows
-        X = R @ f.centre_mm.T                                  # (pieces, 3, P): every piece's pose of every centre
+        X = R @ f.centre_mm.T  # (pieces, 3, P): every piece's pose of every centre
         at_other = X[f.other, :, rows] + t[f.other]
-        d = X[f.owner, :, rows] + t[f.owner] - at_other        # the owner's centre off where the other has it
+        d = (
+            X[f.owner, :, rows] + t[f.owner] - at_other
+        )  # the owner's centre off where the other has it
         mid = at_other + d / 2
         vrel = D @ vel + _cross(D @ omg, mid) - D @ _cross(omg, pos)
         # the other piece's form axes in the world: tangent 1, tangent 2, normal (P, 3, 3)
         Q = R[f.other[:, None], :, self._cols]
-        loc = Q @ np.stack([d, vrel], 2)                       # (P, 3, 2): components along Q
+        loc = Q @ np.stack([d, vrel], 2)  # (P, 3, 2): components along Q
         ut, vt = loc[:, :2, 0], loc[:, :2, 1]
         gap = f.sign * loc[:, 2, 0] * (-1.0 / self.voxel_mm)
         cos = ((R[f.owner] * R[f.other]).sum((1, 2)) - 1.0) / 2.0
         # the overlap is taken where the pieces have slipped to (the anchor)
-        limit = (f.limit_mn * self._touch() * _ramp(gap, *self.release)
-                 * _ramp(-cos, -self.release_cos[0], -self.release_cos[1]))
+        limit = (
+            f.limit_mn
+            * self._touch()
+            * _ramp(gap, *self.release)
+            * _ramp(-cos, -self.release_cos[0], -self.release_cos[1])
+        )
         r = self.gain * ((ut - self.anchor) + self.dt * vt)
-        force = (self.U @ (self.V.T @ r.reshape(-1))).reshape(-1, 2) * (-1.0 / self.dt ** 2)
+        force = (self.U @ (self.V.T @ r.reshape(-1))).reshape(-1, 2) * (-1.0 / self.dt**2)
         nf = np.sqrt((force * force).sum(1))
         slip = nf > limit
         if slip.any():
@@ -319,15 +364,20 @@ class FitFriction:
             # there by the contacts sinking in during an impact)
             lag = ut - self.anchor
             small = (nf < self.creep_below * limit) & ~slip
-            pressed = (np.where(force > 0, f.touches[:, :, 1], f.touches[:, :, 0])
-                       & (np.sign(force) * ut > 0.5 * f.gap_mm) & ~slip[:, None])
+            pressed = (
+                np.where(force > 0, f.touches[:, :, 1], f.touches[:, :, 0])
+                & (np.sign(force) * ut > 0.5 * f.gap_mm)
+                & ~slip[:, None]
+            )
             go = pressed | small[:, None]
             self.anchor[go] += self.creep * lag[go]
         self.last_force = force
-        F = (force[:, None, :] @ Q[:, :2])[:, 0]              # on the owner; the other gets -F
+        F = (force[:, None, :] @ Q[:, :2])[:, 0]  # on the owner; the other gets -F
         Fb = D.T @ F
-        Tb = D.T @ _cross(mid, F) - _cross(pos, Fb)            # torques about the centres of mass
+        Tb = D.T @ _cross(mid, F) - _cross(pos, Fb)  # torques about the centres of mass
         pb, c = self.pb, self.c
         for i, bid in enumerate(self.bids):
-            pb.applyExternalForce(bid, -1, Fb[i].tolist(), pos[i].tolist(), pb.WORLD_FRAME, physicsClientId=c)
+            pb.applyExternalForce(
+                bid, -1, Fb[i].tolist(), pos[i].tolist(), pb.WORLD_FRAME, physicsClientId=c
+            )
             pb.applyExternalTorque(bid, -1, Tb[i].tolist(), pb.WORLD_FRAME, physicsClientId=c)

@@ -6,6 +6,7 @@ Rendering uses a separate engine client holding only visual boxes; colours
 are the project palette (solver.render.piece_color). +z is up; the camera
 looks at the assembly from azimuth 35 deg, 25 deg above the horizon.
 """
+
 from __future__ import annotations
 
 import os
@@ -18,8 +19,8 @@ from .model import FormModel
 from .scenarios import TestSpec, corners, run
 from .world import pybullet, quat_from_matrix, quiet
 
-SIZE = (400, 300)     # per view
-YAWS = (35, 215)      # two views from opposite sides: a piece can slide out of either
+SIZE = (400, 300)  # per view
+YAWS = (35, 215)  # two views from opposite sides: a piece can slide out of either
 
 
 def _visual_urdf(boxes_mm, centre_mm, rgba, name) -> str:
@@ -27,20 +28,36 @@ def _visual_urdf(boxes_mm, centre_mm, rgba, name) -> str:
     for lo, hi in boxes_mm:
         c = (lo + hi) / 2 - centre_mm
         s = hi - lo
-        vis.append(f'<visual><origin xyz="{c[0]:.6g} {c[1]:.6g} {c[2]:.6g}"/>'
-                   f'<geometry><box size="{s[0]:.6g} {s[1]:.6g} {s[2]:.6g}"/></geometry>'
-                   f'<material name="m{name}"><color rgba="{rgba[0]:.4g} {rgba[1]:.4g} {rgba[2]:.4g} 1"/></material>'
-                   f'</visual>')
-    inertial = ('<inertial><origin xyz="0 0 0"/><mass value="0"/>'
-                '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>')
-    return "\n".join(['<?xml version="1.0"?>', f'<robot name="{name}">', f'<link name="{name}">',
-                      inertial, *vis, "</link>", "</robot>", ""])
+        vis.append(
+            f'<visual><origin xyz="{c[0]:.6g} {c[1]:.6g} {c[2]:.6g}"/>'
+            f'<geometry><box size="{s[0]:.6g} {s[1]:.6g} {s[2]:.6g}"/></geometry>'
+            f'<material name="m{name}"><color rgba="{rgba[0]:.4g} {rgba[1]:.4g} {rgba[2]:.4g} 1"/></material>'
+            f"</visual>"
+        )
+    inertial = (
+        '<inertial><origin xyz="0 0 0"/><mass value="0"/>'
+        '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>'
+    )
+    return "\n".join(
+        [
+            '<?xml version="1.0"?>',
+            f'<robot name="{name}">',
+            f'<link name="{name}">',
+            inertial,
+            *vis,
+            "</link>",
+            "</robot>",
+            "",
+        ]
+    )
 
 
 def render_frames(model: FormModel, spec: TestSpec, frames: list, caption: str = "") -> list:
     """PIL images of recorded frames (poses: pid -> (R, t_mm))."""
     from PIL import Image, ImageDraw, ImageFont
+
     from dissect.render.draw import font_path, piece_color
+
     pb = pybullet()
     c = pb.connect(pb.DIRECT)
     tmp = tempfile.mkdtemp(prefix="dissect-render-")
@@ -56,18 +73,30 @@ def render_frames(model: FormModel, spec: TestSpec, frames: list, caption: str =
                 ids[b.pid] = pb.loadURDF(path, useFixedBase=True, physicsClientId=c)
         ext = (corners(model).max(0) - corners(model).min(0)) * v
         span = float(np.linalg.norm(ext))
-        ground = "table" if spec.kind == "shake-table" else ("floor" if spec.kind.startswith("drop") else None)
+        ground = (
+            "table"
+            if spec.kind == "shake-table"
+            else ("floor" if spec.kind.startswith("drop") else None)
+        )
         gid = None
         if ground:
             g = 4 * span
             path = os.path.join(tmp, "ground.urdf")
             rgba = (0.55, 0.45, 0.35) if ground == "table" else (0.82, 0.82, 0.85)
-            Path(path).write_text(_visual_urdf([(np.array([-g, -g, -4.0]), np.array([g, g, 0.0]))],
-                                               np.zeros(3), rgba, "ground"))
+            Path(path).write_text(
+                _visual_urdf(
+                    [(np.array([-g, -g, -4.0]), np.array([g, g, 0.0]))], np.zeros(3), rgba, "ground"
+                )
+            )
             with quiet():
                 gid = pb.loadURDF(path, useFixedBase=True, physicsClientId=c)
-        proj = pb.computeProjectionMatrixFOV(fov=35, aspect=SIZE[0] / SIZE[1], nearVal=span * 0.2,
-                                             farVal=span * 20, physicsClientId=c)
+        proj = pb.computeProjectionMatrixFOV(
+            fov=35,
+            aspect=SIZE[0] / SIZE[1],
+            nearVal=span * 0.2,
+            farVal=span * 20,
+            physicsClientId=c,
+        )
         try:
             font = ImageFont.truetype(font_path(), 14)
         except Exception:  # no font file: PIL's default bitmap font
@@ -77,24 +106,41 @@ def render_frames(model: FormModel, spec: TestSpec, frames: list, caption: str =
             centre = np.zeros(3)
             for b in model.bodies:
                 R, t = fr["poses"][b.pid]
-                pb.resetBasePositionAndOrientation(ids[b.pid], t.tolist(), quat_from_matrix(R), physicsClientId=c)
+                pb.resetBasePositionAndOrientation(
+                    ids[b.pid], t.tolist(), quat_from_matrix(R), physicsClientId=c
+                )
                 centre += R @ (b.mass.centroid * v) + t
             centre /= len(model.bodies)
-            if gid is not None and fr.get("extra") is not None:      # the moving table
+            if gid is not None and fr.get("extra") is not None:  # the moving table
                 pos, _ = fr["extra"]
-                pb.resetBasePositionAndOrientation(gid, [pos[0], pos[1], pos[2] + 10.0], [0, 0, 0, 1],
-                                                   physicsClientId=c)
+                pb.resetBasePositionAndOrientation(
+                    gid, [pos[0], pos[1], pos[2] + 10.0], [0, 0, 0, 1], physicsClientId=c
+                )
             img = Image.new("RGB", (SIZE[0] * len(YAWS), SIZE[1]))
             for k, yaw in enumerate(YAWS):
-                view = pb.computeViewMatrixFromYawPitchRoll(cameraTargetPosition=centre.tolist(),
-                                                            distance=span * 2.2, yaw=yaw, pitch=-25, roll=0,
-                                                            upAxisIndex=2, physicsClientId=c)
-                w, h, rgb, _, _ = pb.getCameraImage(SIZE[0], SIZE[1], view, proj,
-                                                    renderer=pb.ER_TINY_RENDERER, physicsClientId=c)
-                img.paste(Image.fromarray(np.reshape(np.asarray(rgb, np.uint8), (h, w, 4))[:, :, :3]),
-                          (k * SIZE[0], 0))
+                view = pb.computeViewMatrixFromYawPitchRoll(
+                    cameraTargetPosition=centre.tolist(),
+                    distance=span * 2.2,
+                    yaw=yaw,
+                    pitch=-25,
+                    roll=0,
+                    upAxisIndex=2,
+                    physicsClientId=c,
+                )
+                w, h, rgb, _, _ = pb.getCameraImage(
+                    SIZE[0], SIZE[1], view, proj, renderer=pb.ER_TINY_RENDERER, physicsClientId=c
+                )
+                img.paste(
+                    Image.fromarray(np.reshape(np.asarray(rgb, np.uint8), (h, w, 4))[:, :, :3]),
+                    (k * SIZE[0], 0),
+                )
             draw = ImageDraw.Draw(img)
-            draw.text((8, 6), f"{model.name}  {spec.name}  t = {fr['t']:.2f} s", fill=(20, 20, 20), font=font)
+            draw.text(
+                (8, 6),
+                f"{model.name}  {spec.name}  t = {fr['t']:.2f} s",
+                fill=(20, 20, 20),
+                font=font,
+            )
             if caption and fr is frames[-1]:
                 draw.text((8, SIZE[1] - 22), caption, fill=(150, 20, 20), font=font)
             images.append(img)
@@ -102,6 +148,7 @@ def render_frames(model: FormModel, spec: TestSpec, frames: list, caption: str =
     finally:
         pb.disconnect(physicsClientId=c)
         import shutil
+
         shutil.rmtree(tmp, ignore_errors=True)
 
 
@@ -113,8 +160,20 @@ def write_worst(out_dir: Path, model: FormModel, spec: TestSpec, caption: str = 
     gif = out_dir / "worst.gif"
     png = out_dir / "worst_final.png"
     from .scenarios import FRAME_DT_S
-    images[0].save(gif, save_all=True, append_images=images[1:], duration=int(FRAME_DT_S * 1000), loop=0,
-                   optimize=False)
+
+    images[0].save(
+        gif,
+        save_all=True,
+        append_images=images[1:],
+        duration=int(FRAME_DT_S * 1000),
+        loop=0,
+        optimize=False,
+    )
     images[-1].save(png)
-    return {"form": model.name, "test": spec.name, "gif": gif.name, "final_png": png.name,
-            "frames": len(images)}
+    return {
+        "form": model.name,
+        "test": spec.name,
+        "gif": gif.name,
+        "final_png": png.name,
+        "frames": len(images),
+    }

@@ -18,6 +18,7 @@ says `_mm`; masses are in kg.
   face it, so that sim/fit.py can tell how much of the pad still touches
   when the pieces slide against each other.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -34,13 +35,14 @@ from dissect.core.blocking import blocking_graphs
 class Pad:
     """A fit pad: a rectangle of faces shared by `owner` and `other` (voxel
     units, form frame; lo and hi are equal along `axis`, the plane)."""
+
     owner: int
     other: int
-    lo: np.ndarray          # (3,) float, voxel units
-    hi: np.ndarray          # (3,) float
-    area: float             # shared-face area it stands for, voxel faces
-    axis: int               # normal axis 0..2
-    sign: int               # +1: the owner lies on the -axis side of the plane, -1: on the +axis side
+    lo: np.ndarray  # (3,) float, voxel units
+    hi: np.ndarray  # (3,) float
+    area: float  # shared-face area it stands for, voxel faces
+    axis: int  # normal axis 0..2
+    sign: int  # +1: the owner lies on the -axis side of the plane, -1: on the +axis side
 
 
 def _greedy(occ: np.ndarray, order) -> list[tuple[int, int, int, int, int, int]]:
@@ -90,7 +92,7 @@ def merge_boxes(voxels: np.ndarray) -> np.ndarray:
 @dataclass
 class MassProperties:
     mass_kg: float
-    centroid: np.ndarray     # (3,) voxel units, form frame
+    centroid: np.ndarray  # (3,) voxel units, form frame
     inertia_kg_mm2: np.ndarray  # (3, 3) about the centroid, form axes, kg*mm^2
     volume_mm3: float
 
@@ -99,13 +101,13 @@ def mass_properties(voxels: np.ndarray, voxel_mm: float, density_g_cm3: float) -
     """Exact mass, centroid and inertia of a union of unit cubes (solid, uniform density)."""
     centres = np.asarray(voxels, float) + 0.5
     n = len(centres)
-    vol_mm3 = n * voxel_mm ** 3
+    vol_mm3 = n * voxel_mm**3
     mass = density_g_cm3 * vol_mm3 / 1000.0 / 1000.0  # g/cm^3 * cm^3 -> g -> kg
     c = centres.mean(0)
     r = (centres - c) * voxel_mm
     m1 = mass / n
     inertia = m1 * ((r * r).sum() * np.eye(3) - r.T @ r)
-    inertia += mass * voxel_mm ** 2 / 6.0 * np.eye(3)  # each cube about its own centre
+    inertia += mass * voxel_mm**2 / 6.0 * np.eye(3)  # each cube about its own centre
     return MassProperties(mass, c, inertia, vol_mm3)
 
 
@@ -162,8 +164,8 @@ def fit_pads(labels: np.ndarray, *, max_side: int = 2) -> list[Pad]:
             continue
         owner = np.minimum(a, b)
         other = np.maximum(a, b)
-        sign = np.where(a == owner, 1, -1)         # +1: the owner is on the -ax side
-        plane = cells[:, ax] + 1                    # face plane coordinate
+        sign = np.where(a == owner, 1, -1)  # +1: the owner is on the -ax side
+        plane = cells[:, ax] + 1  # face plane coordinate
         uw = [i for i in range(3) if i != ax]
         keys = np.stack([owner, other, sign, plane], 1)
         uniq, inv = np.unique(keys, axis=0, return_inverse=True)
@@ -201,8 +203,10 @@ def confined(labels: np.ndarray, pads: list[Pad]) -> np.ndarray:
     a slot is confined by both walls, the slot's floor (the peg could lift
     off it) is not, and a slab resting on a slab is not."""
     G = blocking_graphs(labels)
-    comp = [connected_components(csr_matrix(G[2 * ax]), directed=True, connection="strong")[1]
-            for ax in range(3)]
+    comp = [
+        connected_components(csr_matrix(G[2 * ax]), directed=True, connection="strong")[1]
+        for ax in range(3)
+    ]
     return np.array([comp[p.axis][p.owner] == comp[p.axis][p.other] for p in pads], dtype=bool)
 
 
@@ -218,13 +222,13 @@ def face_windows(labels: np.ndarray, pads: list[Pad], margin: int) -> np.ndarray
     out = np.zeros((len(pads), S, S))
     for i, p in enumerate(pads):
         uw = [a for a in range(3) if a != p.axis]
-        layer = int(p.lo[p.axis]) if p.sign > 0 else int(p.lo[p.axis]) - 1   # the other's cells
+        layer = int(p.lo[p.axis]) if p.sign > 0 else int(p.lo[p.axis]) - 1  # the other's cells
         if not 0 <= layer < labels.shape[p.axis]:
             continue
-        sl = np.take(labels, layer, axis=p.axis)        # 2D, axes uw in order
+        sl = np.take(labels, layer, axis=p.axis)  # 2D, axes uw in order
         u0, w0 = int(p.lo[uw[0]]) - margin, int(p.lo[uw[1]]) - margin
-        pu = np.pad(sl, margin + side)                  # zero outside the grid
+        pu = np.pad(sl, margin + side)  # zero outside the grid
         o = margin + side
-        win = pu[u0 + o:u0 + o + S, w0 + o:w0 + o + S]
-        out[i] = (win == p.other)
+        win = pu[u0 + o : u0 + o + S, w0 + o : w0 + o + S]
+        out[i] = win == p.other
     return out

@@ -7,6 +7,7 @@ protocol: shaken, dropped 80 cm onto a blanket); drops onto the hard floor
 are reported separately as `hard_floor_steady` (`strict` makes them count).
 Same puzzle, parameters and seed: the same report, byte for byte.
 """
+
 from __future__ import annotations
 
 from dissect.core.errors import InputError
@@ -37,17 +38,27 @@ def check_request(puzzle, forms, tests, params: SimParams) -> tuple[list[int], t
     tests = tuple(tests)
     bad = [t for t in tests if t not in TEST_FAMILIES]
     if bad or not tests:
-        raise InputError(f"`tests` must name some of {','.join(TEST_FAMILIES)}, got {','.join(tests) or 'nothing'}")
+        raise InputError(
+            f"`tests` must name some of {','.join(TEST_FAMILIES)}, got {','.join(tests) or 'nothing'}"
+        )
     p = params
     checks = [
-        (p.friction >= 0 and p.friction <= 2, f"friction must be between 0 and 2, got {p.friction}"),
-        (p.fit_pressure_kpa >= 0 and p.fit_pressure_kpa <= 1000,
-         f"fit pressure must be between 0 and 1000 kPa, got {p.fit_pressure_kpa}"),
+        (
+            p.friction >= 0 and p.friction <= 2,
+            f"friction must be between 0 and 2, got {p.friction}",
+        ),
+        (
+            p.fit_pressure_kpa >= 0 and p.fit_pressure_kpa <= 1000,
+            f"fit pressure must be between 0 and 1000 kPa, got {p.fit_pressure_kpa}",
+        ),
         (0 < p.drop_height_m <= 10, f"drop height must be in (0, 10] m, got {p.drop_height_m}"),
         (1 <= p.drops <= 200, f"drops must be between 1 and 200, got {p.drops}"),
         (0 < p.density_g_cm3 <= 25, f"density must be in (0, 25] g/cm3, got {p.density_g_cm3}"),
         (0 < p.shake_hz <= 50, f"shake frequency must be in (0, 50] Hz, got {p.shake_hz}"),
-        (0 <= p.shake_amplitude_mm <= 200, f"shake amplitude must be in [0, 200] mm, got {p.shake_amplitude_mm}"),
+        (
+            0 <= p.shake_amplitude_mm <= 200,
+            f"shake amplitude must be in [0, 200] mm, got {p.shake_amplitude_mm}",
+        ),
         (0 < p.shake_seconds <= 60, f"shake duration must be in (0, 60] s, got {p.shake_seconds}"),
         (0 < p.time_step_s <= 0.002, f"time step must be in (0, 0.002] s, got {p.time_step_s}"),
         (p.tol_voxels > 0 and p.tol_degrees > 0, "tolerances must be positive"),
@@ -59,15 +70,24 @@ def check_request(puzzle, forms, tests, params: SimParams) -> tuple[list[int], t
 
 
 def _test_record(spec, out, model, params) -> dict:
-    mot = relative_motion({b.pid: b.voxels for b in model.bodies}, out.poses, model.voxel_mm,
-                          params.tol_voxels, params.tol_degrees)
+    mot = relative_motion(
+        {b.pid: b.voxels for b in model.bodies},
+        out.poses,
+        model.voxel_mm,
+        params.tol_voxels,
+        params.tol_degrees,
+    )
     j = judge(mot, params.tol_voxels, params.tol_degrees)
-    rec = {"test": spec.name, "pass": j["pass"],
-           "max_displacement_voxels": j["max_displacement_voxels"],
-           "max_rotation_deg": j["max_rotation_deg"],
-           "worst_piece": j["worst_piece"],
-           "moved": j["moved"],
-           "stopped": out.reason, "simulated_s": _round(out.stopped_s, 3)}
+    rec = {
+        "test": spec.name,
+        "pass": j["pass"],
+        "max_displacement_voxels": j["max_displacement_voxels"],
+        "max_rotation_deg": j["max_rotation_deg"],
+        "worst_piece": j["worst_piece"],
+        "moved": j["moved"],
+        "stopped": out.reason,
+        "simulated_s": _round(out.stopped_s, 3),
+    }
     if spec.rotation is not None:
         rec["orientation"] = [[_round(v, 6) for v in row] for row in spec.rotation.tolist()]
     return rec
@@ -77,14 +97,26 @@ def failure_line(rec: dict) -> str:
     pieces = ", ".join(str(m["piece"]) for m in rec["moved"])
     worst = max(rec["moved"], key=lambda m: (m["displacement_voxels"], m["rotation_deg"]))
     why = {"broken": ", came apart"}.get(rec["stopped"], "")
-    return (f"{rec['test']}: piece{'s' if len(rec['moved']) > 1 else ''} {pieces} moved "
-            f"(piece {worst['piece']}: {worst['displacement_voxels']:.2f} voxel, "
-            f"{worst['rotation_deg']:.1f} deg){why}")
+    return (
+        f"{rec['test']}: piece{'s' if len(rec['moved']) > 1 else ''} {pieces} moved "
+        f"(piece {worst['piece']}: {worst['displacement_voxels']:.2f} voxel, "
+        f"{worst['rotation_deg']:.1f} deg){why}"
+    )
 
 
-def simulate(puzzle, *, params: SimParams | None = None, forms=None, tests=("shake", "drop"),
-             voxel_size_mm=None, seed=0, strict: bool = False, progress=None, out_dir=None,
-             render: bool = True) -> dict:
+def simulate(
+    puzzle,
+    *,
+    params: SimParams | None = None,
+    forms=None,
+    tests=("shake", "drop"),
+    voxel_size_mm=None,
+    seed=0,
+    strict: bool = False,
+    progress=None,
+    out_dir=None,
+    render: bool = True,
+) -> dict:
     """Run the tests on the chosen forms of `puzzle` (a dissect.core.puzzle.Puzzle)
     and return the report (a dict, see docs/architecture.md "sim output").
 
@@ -105,7 +137,7 @@ def simulate(puzzle, *, params: SimParams | None = None, forms=None, tests=("sha
     total = len(idx) * len(specs)
     done = 0
     report_forms = []
-    worst = None   # (displacement, form index, spec, model, record)
+    worst = None  # (displacement, form index, spec, model, record)
     for k in idx:
         model = build_form(puzzle, k, params, voxel_size_mm)
         fit = model.fit_summary()
@@ -121,51 +153,76 @@ def simulate(puzzle, *, params: SimParams | None = None, forms=None, tests=("sha
                 progress(done, total, f"{model.name} {spec.name}")
         main = [r for r in records if not r["test"].startswith("drop-hard")]
         hard = [r for r in records if r["test"].startswith("drop-hard")]
-        fr = {"name": model.name,
-              "steady": all(r["pass"] for r in main) and (not strict or all(r["pass"] for r in hard)),
-              "hard_floor_steady": all(r["pass"] for r in hard) if hard else None,
-              "pieces": len(model.bodies),
-              "held_piece": model.largest(),
-              "mass_g": _round(model.total_mass * 1000, 2),
-              "fit": {"pads": fit["pads"], "confined_pads": fit["confined_pads"],
-                      "confined_area_faces": _round(fit["confined_area_faces"], 2)},
-              "failures": [failure_line(r) for r in records if not r["pass"]],
-              "tests": records}
+        fr = {
+            "name": model.name,
+            "steady": all(r["pass"] for r in main) and (not strict or all(r["pass"] for r in hard)),
+            "hard_floor_steady": all(r["pass"] for r in hard) if hard else None,
+            "pieces": len(model.bodies),
+            "held_piece": model.largest(),
+            "mass_g": _round(model.total_mass * 1000, 2),
+            "fit": {
+                "pads": fit["pads"],
+                "confined_pads": fit["confined_pads"],
+                "confined_area_faces": _round(fit["confined_area_faces"], 2),
+            },
+            "failures": [failure_line(r) for r in records if not r["pass"]],
+            "tests": records,
+        }
         report_forms.append(fr)
-    hard_flags = [f["hard_floor_steady"] for f in report_forms if f["hard_floor_steady"] is not None]
-    report = {"steady": all(f["steady"] for f in report_forms),
-              "hard_floor_steady": all(hard_flags) if hard_flags else None,
-              "strict": bool(strict),
-              "forms": report_forms,
-              "parameters": _parameters(params, puzzle, voxel_size_mm, seed, tests)}
+    hard_flags = [
+        f["hard_floor_steady"] for f in report_forms if f["hard_floor_steady"] is not None
+    ]
+    report = {
+        "steady": all(f["steady"] for f in report_forms),
+        "hard_floor_steady": all(hard_flags) if hard_flags else None,
+        "strict": bool(strict),
+        "forms": report_forms,
+        "parameters": _parameters(params, puzzle, voxel_size_mm, seed, tests),
+    }
     if out_dir is not None:
         from pathlib import Path
+
         from dissect.core.io import write_json_atomic
+
         out_dir = Path(out_dir)
         if render and worst is not None:
             from .frames import write_worst
+
             rec = worst[4]
-            caption = failure_line(rec) if not rec["pass"] else f"{rec['test']}: every piece in place"
+            caption = (
+                failure_line(rec) if not rec["pass"] else f"{rec['test']}: every piece in place"
+            )
             report["pictures"] = write_worst(out_dir, worst[3], worst[2], caption)
         write_json_atomic(out_dir / "sim.json", report)
     return report
 
 
 def _parameters(p: SimParams, puzzle, voxel_size_mm, seed, tests) -> dict:
-    d = {"friction": p.friction, "fit_pressure_kpa": p.fit_pressure_kpa,
-         "density_g_cm3": p.density_g_cm3, "restitution": p.restitution,
-         "voxel_size_mm": float(voxel_size_mm or puzzle.voxel_size_mm),
-         "tests": list(tests), "seed": int(seed),
-         "drop_height_m": p.drop_height_m, "drops": p.drops,
-         "shake_hz": p.shake_hz, "shake_amplitude_mm": p.shake_amplitude_mm,
-         "shake_seconds_per_axis": p.shake_seconds,
-         "tolerance_voxels": p.tol_voxels, "tolerance_deg": p.tol_degrees,
-         "time_step_s": p.time_step_s, "solver_iterations": p.solver_iterations,
-         "clearance_voxels": p.clearance_vox,
-         "blanket": {"stiffness_pa_per_m": p.blanket_stiffness_pa_per_m,
-                     "damping_pa_s_per_m": p.blanket_damping_pa_s_per_m,
-                     "rebound_damping_pa_s_per_m": p.blanket_rebound_damping_pa_s_per_m,
-                     "sheet_mass_ratio": p.blanket_sheet_mass_ratio,
-                     "thickness_mm": p.blanket_thickness_mm},
-         "hard_floor_damping_n_s_per_m": p.hard_floor_damping_n_s_per_m}
+    d = {
+        "friction": p.friction,
+        "fit_pressure_kpa": p.fit_pressure_kpa,
+        "density_g_cm3": p.density_g_cm3,
+        "restitution": p.restitution,
+        "voxel_size_mm": float(voxel_size_mm or puzzle.voxel_size_mm),
+        "tests": list(tests),
+        "seed": int(seed),
+        "drop_height_m": p.drop_height_m,
+        "drops": p.drops,
+        "shake_hz": p.shake_hz,
+        "shake_amplitude_mm": p.shake_amplitude_mm,
+        "shake_seconds_per_axis": p.shake_seconds,
+        "tolerance_voxels": p.tol_voxels,
+        "tolerance_deg": p.tol_degrees,
+        "time_step_s": p.time_step_s,
+        "solver_iterations": p.solver_iterations,
+        "clearance_voxels": p.clearance_vox,
+        "blanket": {
+            "stiffness_pa_per_m": p.blanket_stiffness_pa_per_m,
+            "damping_pa_s_per_m": p.blanket_damping_pa_s_per_m,
+            "rebound_damping_pa_s_per_m": p.blanket_rebound_damping_pa_s_per_m,
+            "sheet_mass_ratio": p.blanket_sheet_mass_ratio,
+            "thickness_mm": p.blanket_thickness_mm,
+        },
+        "hard_floor_damping_n_s_per_m": p.hard_floor_damping_n_s_per_m,
+    }
     return d

@@ -7,6 +7,7 @@ piece poses, when it stopped and why, and (when asked) frames for pictures.
 Coordinates: world +z up, millimetres; a test places the assembly with a
 rotation R and offset t (form point x in voxels -> R @ (x * voxel_mm) + t).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -18,29 +19,30 @@ from .verdict import PieceSet, relative_motion
 from .world import G_MM_S2, World
 
 AXES = {"x": 0, "y": 1, "z": 2}
-FRAME_DT_S = 0.04        # recorded frame spacing for pictures
-CHECK_EVERY = 20         # steps between early-stop checks once the disturbance is over
-BROKEN_EVERY = 100       # ... and while it lasts (only "broken" can stop a test then)
-PRE_S = 0.05             # still time before the shaking starts
-REST_S = 0.1             # how long the verdict must hold still to count as at rest
-REST_VOXELS = 0.01       # ... within this much
+FRAME_DT_S = 0.04  # recorded frame spacing for pictures
+CHECK_EVERY = 20  # steps between early-stop checks once the disturbance is over
+BROKEN_EVERY = 100  # ... and while it lasts (only "broken" can stop a test then)
+PRE_S = 0.05  # still time before the shaking starts
+REST_S = 0.1  # how long the verdict must hold still to count as at rest
+REST_VOXELS = 0.01  # ... within this much
 
 
 @dataclass
 class TestSpec:
     """One test: kind is shake-held, shake-table, drop-soft or drop-hard."""
-    __test__ = False     # not a pytest class
+
+    __test__ = False  # not a pytest class
     name: str
     kind: str
-    axis: str | None = None             # shake axis
+    axis: str | None = None  # shake axis
     rotation: np.ndarray | None = None  # drop orientation (3x3)
 
 
 @dataclass
 class Outcome:
-    poses: dict                 # pid -> (R, t_mm) at the end
-    stopped_s: float            # simulated time when the test ended
-    reason: str                 # "done", "at rest" or "broken"
+    poses: dict  # pid -> (R, t_mm) at the end
+    stopped_s: float  # simulated time when the test ended
+    reason: str  # "done", "at rest" or "broken"
     frames: list = field(default_factory=list)
 
 
@@ -91,6 +93,7 @@ def placement(model: FormModel, R: np.ndarray, bottom_z: float | None) -> np.nda
 
 # ------------------------------------------------------------ running a test
 
+
 class _Run:
     """Stepping loop with frames and early stops shared by all tests."""
 
@@ -103,8 +106,13 @@ class _Run:
 
     def frame(self, extra=None):
         if self.record and self.w.t + 1e-9 >= self._next_frame:
-            self.frames.append({"t": round(self.w.t, 4), "poses": self.w.piece_poses(),
-                                "extra": extra() if extra else None})
+            self.frames.append(
+                {
+                    "t": round(self.w.t, 4),
+                    "poses": self.w.piece_poses(),
+                    "extra": extra() if extra else None,
+                }
+            )
             self._next_frame += FRAME_DT_S
 
     def check(self, quiet_from: float) -> str | None:
@@ -123,8 +131,10 @@ class _Run:
             return None
         # where each piece's centre of mass is (the pose's t is the form origin's image,
         # which a turning assembly swings round on a lever arm)
-        state = ({k: m["displacement_voxels"] for k, m in mot.items()},
-                 {k: R @ self.centres[k] + t for k, (R, t) in poses.items()})
+        state = (
+            {k: m["displacement_voxels"] for k, m in mot.items()},
+            {k: R @ self.centres[k] + t for k, (R, t) in poses.items()},
+        )
         self._window.append((self.w.t, state))
         if self.w.t - self._window[0][0] < REST_S - 1e-9:
             return None
@@ -138,7 +148,9 @@ class _Run:
         return None
 
 
-def run_shake(model: FormModel, spec: TestSpec, dt: float | None = None, record: bool = False) -> Outcome:
+def run_shake(
+    model: FormModel, spec: TestSpec, dt: float | None = None, record: bool = False
+) -> Outcome:
     p = model.params
     R = np.eye(3)
     ax = AXES[spec.axis]
@@ -151,8 +163,8 @@ def run_shake(model: FormModel, spec: TestSpec, dt: float | None = None, record:
             half_gap = p.clearance_vox / 2 * model.voxel_mm
             size = 4 * float(np.ptp(corners(model)[:, :2], axis=0).max()) * model.voxel_mm
             bid = w.add_table(size, 0.0)
-            w.add_pieces(R, placement(model, R, -half_gap))   # the inset boxes rest on z = 0
-            extra = lambda: w.body_pose(bid)   # noqa: E731 - the table, for pictures
+            w.add_pieces(R, placement(model, R, -half_gap))  # the inset boxes rest on z = 0
+            extra = lambda: w.body_pose(bid)  # noqa: E731 - the table, for pictures
         home, orn = w.body_pose(bid)
         orn_q = w.quat(bid)
         run = _Run(w, model, record)
@@ -176,7 +188,9 @@ def run_shake(model: FormModel, spec: TestSpec, dt: float | None = None, record:
         return Outcome(w.piece_poses(), round(w.t, 4), reason, run.frames)
 
 
-def run_drop(model: FormModel, spec: TestSpec, dt: float | None = None, record: bool = False) -> Outcome:
+def run_drop(
+    model: FormModel, spec: TestSpec, dt: float | None = None, record: bool = False
+) -> Outcome:
     """The free fall is not simulated (the assembly falls as one rigid body
     in vacuum): the test starts 0.5 mm above the floor at the impact speed
     sqrt(2 g h)."""
@@ -214,6 +228,7 @@ def run(model: FormModel, spec: TestSpec, dt: float | None = None, record: bool 
 def drop_rotations(n: int, seed: int) -> list[np.ndarray]:
     """n orientations, uniformly random, from `seed` (the same for every form)."""
     from scipy.spatial.transform import Rotation
+
     rng = np.random.default_rng(seed)
     return [Rotation.random(random_state=rng).as_matrix() for _ in range(n)]
 

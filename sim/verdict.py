@@ -10,6 +10,7 @@ measured against it: how far its voxel centres are off (voxels) and by how
 much it turned (degrees). So when a 3-piece puzzle splits into a 136-voxel
 cup and an 80-voxel pair, the pair is what moved, by the full slide.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -22,7 +23,9 @@ def rotation_angle_deg(R: np.ndarray) -> float:
     return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
 
 
-def _offset(points: np.ndarray, R: np.ndarray, t: np.ndarray, Rf: np.ndarray, tf: np.ndarray) -> float:
+def _offset(
+    points: np.ndarray, R: np.ndarray, t: np.ndarray, Rf: np.ndarray, tf: np.ndarray
+) -> float:
     """Largest distance between points placed by (R, t) and by (Rf, tf)."""
     return float(np.linalg.norm(points @ (R - Rf).T + (t - tf), axis=1).max())
 
@@ -31,11 +34,12 @@ def hull_points(points: np.ndarray) -> np.ndarray:
     """The vertices of the convex hull of `points` (all of them if flat):
     the largest displacement of a rigid motion over a set is reached at one."""
     from scipy.spatial import ConvexHull, QhullError
+
     if len(points) <= 8:
         return points
     try:
         return points[ConvexHull(points).vertices]
-    except (QhullError, ValueError):      # coplanar or collinear voxel centres
+    except (QhullError, ValueError):  # coplanar or collinear voxel centres
         return points
 
 
@@ -50,8 +54,14 @@ class PieceSet:
         self.hull = {p: hull_points(self.pts[p]) for p in self.ids}
         k = max(len(h) for h in self.hull.values())
         # hulls padded to one length (repeating a vertex changes no maximum), for batched pairs
-        self.hull_stack = np.stack([np.concatenate([self.hull[p], np.repeat(self.hull[p][:1], k - len(self.hull[p]), 0)])
-                                    for p in self.ids])
+        self.hull_stack = np.stack(
+            [
+                np.concatenate(
+                    [self.hull[p], np.repeat(self.hull[p][:1], k - len(self.hull[p]), 0)]
+                )
+                for p in self.ids
+            ]
+        )
         self.n = {p: len(self.pts[p]) for p in self.ids}
         self.sum = {p: self.pts[p].sum(0) for p in self.ids}
         self.outer = {p: self.pts[p].T @ self.pts[p] for p in self.ids}
@@ -69,8 +79,13 @@ class PieceSet:
         return R, qbar - R @ pbar
 
 
-def relative_motion(voxels, poses: dict[int, tuple[np.ndarray, np.ndarray]], voxel_mm: float,
-                    tol_voxels: float = 0.25, tol_degrees: float = 5.0) -> dict[int, dict]:
+def relative_motion(
+    voxels,
+    poses: dict[int, tuple[np.ndarray, np.ndarray]],
+    voxel_mm: float,
+    tol_voxels: float = 0.25,
+    tol_degrees: float = 5.0,
+) -> dict[int, dict]:
     """pid -> {"displacement_voxels", "rotation_deg", "in_rest"}: each piece
     against the best-fit frame of the rest of the assembly (module doc).
     `voxels`: form voxel coordinates per piece (or a PieceSet); `poses`:
@@ -81,7 +96,7 @@ def relative_motion(voxels, poses: dict[int, tuple[np.ndarray, np.ndarray]], vox
     Rs = np.stack([poses[p][0] for p in ids])
     ts = np.stack([poses[p][1] for p in ids])
     # every pair at once: how far a's hull lands from where b's pose would put it
-    D = Rs[:, None] - Rs[None, :]                                   # (n, n, 3, 3)
+    D = Rs[:, None] - Rs[None, :]  # (n, n, 3, 3)
     off = np.einsum("abij,akj->abki", D, ps.hull_stack) + (ts[:, None] - ts[None, :])[:, :, None, :]
     d = np.linalg.norm(off, axis=3).max(axis=2) / v
     d = np.maximum(d, d.T)
@@ -98,21 +113,30 @@ def relative_motion(voxels, poses: dict[int, tuple[np.ndarray, np.ndarray]], vox
     out = {}
     for pid in ids:
         R, t = poses[pid]
-        out[pid] = {"displacement_voxels": _offset(ps.hull[pid], R, t, Rf, tf) / v,
-                    "rotation_deg": rotation_angle_deg(Rf.T @ R),
-                    "in_rest": pid in members}
+        out[pid] = {
+            "displacement_voxels": _offset(ps.hull[pid], R, t, Rf, tf) / v,
+            "rotation_deg": rotation_angle_deg(Rf.T @ R),
+            "in_rest": pid in members,
+        }
     return out
 
 
 def judge(motion: dict[int, dict], tol_voxels: float, tol_degrees: float) -> dict:
     """One test's verdict: pass, the worst piece and every piece that moved."""
     worst = max(motion, key=lambda p: (motion[p]["displacement_voxels"], -p))
-    moved = [{"piece": p, "displacement_voxels": round(m["displacement_voxels"], 4),
-              "rotation_deg": round(m["rotation_deg"], 3)}
-             for p, m in sorted(motion.items())
-             if m["displacement_voxels"] > tol_voxels or m["rotation_deg"] > tol_degrees]
-    return {"pass": not moved,
-            "max_displacement_voxels": round(max(m["displacement_voxels"] for m in motion.values()), 4),
-            "max_rotation_deg": round(max(m["rotation_deg"] for m in motion.values()), 3),
-            "worst_piece": int(worst),
-            "moved": moved}
+    moved = [
+        {
+            "piece": p,
+            "displacement_voxels": round(m["displacement_voxels"], 4),
+            "rotation_deg": round(m["rotation_deg"], 3),
+        }
+        for p, m in sorted(motion.items())
+        if m["displacement_voxels"] > tol_voxels or m["rotation_deg"] > tol_degrees
+    ]
+    return {
+        "pass": not moved,
+        "max_displacement_voxels": round(max(m["displacement_voxels"] for m in motion.values()), 4),
+        "max_rotation_deg": round(max(m["rotation_deg"] for m in motion.values()), 3),
+        "worst_piece": int(worst),
+        "moved": moved,
+    }

@@ -18,6 +18,7 @@ Bullet adds the dampings and puts the stiffnesses in series); docs/sim.md
 explains the values. The snug fit's friction patches (sim/fit.py) apply
 their forces before every step.
 """
+
 from __future__ import annotations
 
 import os
@@ -31,7 +32,7 @@ from .fit import FitFriction
 from .model import Body, FormModel
 
 G_MM_S2 = 9810.0
-RIGID = 1e12          # contact stiffness of floors and the table: effectively rigid (series with a piece)
+RIGID = 1e12  # contact stiffness of floors and the table: effectively rigid (series with a piece)
 
 
 @contextmanager
@@ -39,6 +40,7 @@ def quiet():
     """Silence the C library: pybullet prints its build time on stderr and
     URDF warnings on stdout (which would corrupt `--json` output)."""
     import sys
+
     sys.stdout.flush()
     sys.stderr.flush()
     saved = [os.dup(1), os.dup(2)]
@@ -68,7 +70,8 @@ def pybullet():
 
 def quat_from_matrix(R: np.ndarray) -> list[float]:
     from scipy.spatial.transform import Rotation
-    return Rotation.from_matrix(np.asarray(R, float)).as_quat().tolist()   # x, y, z, w
+
+    return Rotation.from_matrix(np.asarray(R, float)).as_quat().tolist()  # x, y, z, w
 
 
 def matrix_from_quat(q) -> np.ndarray:
@@ -78,9 +81,11 @@ def matrix_from_quat(q) -> np.ndarray:
 def _rpy(R: np.ndarray) -> np.ndarray:
     """URDF roll-pitch-yaw (fixed axes x, y, z) of a rotation matrix."""
     import warnings
+
     from scipy.spatial.transform import Rotation
+
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")   # gimbal lock is harmless here: any valid triple will do
+        warnings.simplefilter("ignore")  # gimbal lock is harmless here: any valid triple will do
         return Rotation.from_matrix(R).as_euler("xyz")
 
 
@@ -98,17 +103,27 @@ def piece_urdf(body: Body, model: FormModel) -> str:
     rpy = f"{r[0]:.12g} {r[1]:.12g} {r[2]:.12g}"
     cols = []
     for lo, hi in piece_boxes_mm(body, model):
-        c = ((lo + hi) / 2 - centre) @ body.axes       # V^T (c - C): body-frame centre
+        c = ((lo + hi) / 2 - centre) @ body.axes  # V^T (c - C): body-frame centre
         s = hi - lo
-        cols.append(f'<collision><origin xyz="{c[0]:.12g} {c[1]:.12g} {c[2]:.12g}" rpy="{rpy}"/>'
-                    f'<geometry><box size="{s[0]:.12g} {s[1]:.12g} {s[2]:.12g}"/></geometry></collision>')
+        cols.append(
+            f'<collision><origin xyz="{c[0]:.12g} {c[1]:.12g} {c[2]:.12g}" rpy="{rpy}"/>'
+            f'<geometry><box size="{s[0]:.12g} {s[1]:.12g} {s[2]:.12g}"/></geometry></collision>'
+        )
     i = body.inertia_diag
     # one element per line: pybullet's URDF reader fails on very long lines
-    return "\n".join([
-        '<?xml version="1.0"?>', f'<robot name="piece{body.pid}">', f'<link name="piece{body.pid}">',
-        f'<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="{body.mass.mass_kg:.12g}"/>'
-        f'<inertia ixx="{i[0]:.12g}" ixy="0" ixz="0" iyy="{i[1]:.12g}" iyz="0" izz="{i[2]:.12g}"/></inertial>',
-        *cols, "</link>", "</robot>", ""])
+    return "\n".join(
+        [
+            '<?xml version="1.0"?>',
+            f'<robot name="piece{body.pid}">',
+            f'<link name="piece{body.pid}">',
+            f'<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="{body.mass.mass_kg:.12g}"/>'
+            f'<inertia ixx="{i[0]:.12g}" ixy="0" ixz="0" iyy="{i[1]:.12g}" iyz="0" izz="{i[2]:.12g}"/></inertial>',
+            *cols,
+            "</link>",
+            "</robot>",
+            "",
+        ]
+    )
 
 
 class World:
@@ -130,21 +145,23 @@ class World:
         pb.resetSimulation(physicsClientId=self.c)
         pb.setGravity(0, 0, -G_MM_S2, physicsClientId=self.c)
         pb.setPhysicsEngineParameter(
-            fixedTimeStep=self.dt, numSolverIterations=int(self.params.solver_iterations),
+            fixedTimeStep=self.dt,
+            numSolverIterations=int(self.params.solver_iterations),
             numSubSteps=0,
-            useSplitImpulse=0,                   # the pad pressure must be a real impulse: friction uses it
+            useSplitImpulse=0,  # the pad pressure must be a real impulse: friction uses it
             restitutionVelocityThreshold=100.0,  # mm/s: no bouncing at rest
             deterministicOverlappingPairs=1,
-            enableConeFriction=0,                # the classic friction pyramid: cheaper, same verdicts
+            enableConeFriction=0,  # the classic friction pyramid: cheaper, same verdicts
             solverResidualThreshold=float(self.params.solver_residual),
             enableFileCaching=0,
-            physicsClientId=self.c)
-        self.f_body = float(np.sqrt(self.params.friction))   # Bullet multiplies the two coefficients
+            physicsClientId=self.c,
+        )
+        self.f_body = float(np.sqrt(self.params.friction))  # Bullet multiplies the two coefficients
         self.bodies: dict[int, int] = {}
         self.floor_id = None
-        self.driven = None                       # (body id, mass) of a kinematically driven body
-        self.fit = None                          # FitFriction once the pieces are in
-        self.sheet = None                        # the blanket's top sheet (add_soft_floor)
+        self.driven = None  # (body id, mass) of a kinematically driven body
+        self.fit = None  # FitFriction once the pieces are in
+        self.sheet = None  # the blanket's top sheet (add_soft_floor)
         self.t = 0.0
 
     # ------------------------------------------------------------ building
@@ -158,15 +175,28 @@ class World:
             centre = body.mass.centroid * v
             pos = R @ centre + np.asarray(t_mm, float)
             with quiet():
-                bid = pb.loadURDF(path, pos.tolist(), quat_from_matrix(R @ body.axes),
-                                  useMaximalCoordinates=True, flags=pb.URDF_USE_INERTIA_FROM_FILE,
-                                  physicsClientId=self.c)
-            pb.changeDynamics(bid, -1, lateralFriction=self.f_body, restitution=p.restitution,
-                              rollingFriction=0.0, spinningFriction=0.0, linearDamping=0.0,
-                              angularDamping=0.0, contactStiffness=body.stiffness,
-                              contactDamping=body.damping,
-                              activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
-                              physicsClientId=self.c)
+                bid = pb.loadURDF(
+                    path,
+                    pos.tolist(),
+                    quat_from_matrix(R @ body.axes),
+                    useMaximalCoordinates=True,
+                    flags=pb.URDF_USE_INERTIA_FROM_FILE,
+                    physicsClientId=self.c,
+                )
+            pb.changeDynamics(
+                bid,
+                -1,
+                lateralFriction=self.f_body,
+                restitution=p.restitution,
+                rollingFriction=0.0,
+                spinningFriction=0.0,
+                linearDamping=0.0,
+                angularDamping=0.0,
+                contactStiffness=body.stiffness,
+                contactDamping=body.damping,
+                activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
+                physicsClientId=self.c,
+            )
             self.bodies[body.pid] = bid
         if self.model.fit is not None:
             self.fit = FitFriction(self, self.model.fit)
@@ -174,18 +204,32 @@ class World:
     def _static_box(self, half, centre, friction, restitution, stiffness, damping) -> int:
         pb = self.pb
         s = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=list(half), physicsClientId=self.c)
-        bid = pb.createMultiBody(0, s, basePosition=list(centre), useMaximalCoordinates=True,
-                                 physicsClientId=self.c)
-        pb.changeDynamics(bid, -1, lateralFriction=friction, restitution=restitution,
-                          contactStiffness=stiffness, contactDamping=damping, physicsClientId=self.c)
+        bid = pb.createMultiBody(
+            0, s, basePosition=list(centre), useMaximalCoordinates=True, physicsClientId=self.c
+        )
+        pb.changeDynamics(
+            bid,
+            -1,
+            lateralFriction=friction,
+            restitution=restitution,
+            contactStiffness=stiffness,
+            contactDamping=damping,
+            physicsClientId=self.c,
+        )
         return bid
 
     def add_hard_floor(self, z_mm: float = 0.0) -> None:
         """A hard floor with its top at z_mm: as stiff as the pieces allow and
         a strong dashpot, so a landing corner stops within about one step."""
         p = self.params
-        self.floor_id = self._static_box([3000, 3000, 50], [0, 0, z_mm - 50], self.f_body, 1.0,
-                                         RIGID, p.hard_floor_damping_n_s_per_m)
+        self.floor_id = self._static_box(
+            [3000, 3000, 50],
+            [0, 0, z_mm - 50],
+            self.f_body,
+            1.0,
+            RIGID,
+            p.hard_floor_damping_n_s_per_m,
+        )
 
     def add_soft_floor(self, footprint_mm2: float, z_mm: float = 0.0) -> None:
         """A blanket on a hard floor, top at z_mm: a rigid 40 mm sheet (what the
@@ -198,39 +242,75 @@ class World:
         underneath (docs/sim.md, "Floors and the table")."""
         pb, p = self.pb, self.params
         area_m2 = footprint_mm2 * 1e-6
-        k = p.blanket_stiffness_pa_per_m * area_m2      # N/m
-        c = p.blanket_damping_pa_s_per_m * area_m2      # N s/m
+        k = p.blanket_stiffness_pa_per_m * area_m2  # N/m
+        c = p.blanket_damping_pa_s_per_m * area_m2  # N s/m
         sheet_h = 40.0
         m_sheet = p.blanket_sheet_mass_ratio * self.model.total_mass
         ground_top = z_mm - sheet_h
-        self.floor_id = self._static_box([3000, 3000, 50], [0, 0, ground_top - 50], 1.0, 0.0,
-                                         k / 4, c / 4)
+        self.floor_id = self._static_box(
+            [3000, 3000, 50], [0, 0, ground_top - 50], 1.0, 0.0, k / 4, c / 4
+        )
         self._blanket_k, self._blanket_c = k / 4, c / 4
         self._blanket_c_up = p.blanket_rebound_damping_pa_s_per_m * area_m2 / 4
         self._rebound = False
-        self._static_box([3000, 3000, 50], [0, 0, ground_top - p.blanket_thickness_mm - 50], 1.0, 0.0,
-                         RIGID, p.hard_floor_damping_n_s_per_m)
-        s = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[1500, 1500, sheet_h / 2], physicsClientId=self.c)
-        sheet = pb.createMultiBody(m_sheet, s, basePosition=[0, 0, z_mm - sheet_h / 2],
-                                   useMaximalCoordinates=True, physicsClientId=self.c)
-        pb.changeDynamics(sheet, -1, lateralFriction=self.f_body, restitution=0.0, contactStiffness=RIGID,
-                          contactDamping=0.0, linearDamping=0.0, angularDamping=0.0,
-                          activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=self.c)
+        self._static_box(
+            [3000, 3000, 50],
+            [0, 0, ground_top - p.blanket_thickness_mm - 50],
+            1.0,
+            0.0,
+            RIGID,
+            p.hard_floor_damping_n_s_per_m,
+        )
+        s = pb.createCollisionShape(
+            pb.GEOM_BOX, halfExtents=[1500, 1500, sheet_h / 2], physicsClientId=self.c
+        )
+        sheet = pb.createMultiBody(
+            m_sheet,
+            s,
+            basePosition=[0, 0, z_mm - sheet_h / 2],
+            useMaximalCoordinates=True,
+            physicsClientId=self.c,
+        )
+        pb.changeDynamics(
+            sheet,
+            -1,
+            lateralFriction=self.f_body,
+            restitution=0.0,
+            contactStiffness=RIGID,
+            contactDamping=0.0,
+            linearDamping=0.0,
+            angularDamping=0.0,
+            activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
+            physicsClientId=self.c,
+        )
         self.sheet = sheet
-
 
     def add_table(self, size_mm: float, top_z_mm: float) -> int:
         """A heavy table top, rigid, driven kinematically by `drive`."""
         pb, p = self.pb, self.params
-        s = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[size_mm / 2, size_mm / 2, 10.0],
-                                    physicsClientId=self.c)
+        s = pb.createCollisionShape(
+            pb.GEOM_BOX, halfExtents=[size_mm / 2, size_mm / 2, 10.0], physicsClientId=self.c
+        )
         mass = 1000.0 * self.model.total_mass
-        tid = pb.createMultiBody(mass, s, basePosition=[0, 0, top_z_mm - 10.0], useMaximalCoordinates=True,
-                                 physicsClientId=self.c)
-        pb.changeDynamics(tid, -1, lateralFriction=self.f_body, restitution=1.0, linearDamping=0.0,
-                          angularDamping=0.0, contactStiffness=RIGID,
-                          contactDamping=p.hard_floor_damping_n_s_per_m,
-                          activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=self.c)
+        tid = pb.createMultiBody(
+            mass,
+            s,
+            basePosition=[0, 0, top_z_mm - 10.0],
+            useMaximalCoordinates=True,
+            physicsClientId=self.c,
+        )
+        pb.changeDynamics(
+            tid,
+            -1,
+            lateralFriction=self.f_body,
+            restitution=1.0,
+            linearDamping=0.0,
+            angularDamping=0.0,
+            contactStiffness=RIGID,
+            contactDamping=p.hard_floor_damping_n_s_per_m,
+            activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
+            physicsClientId=self.c,
+        )
         self.driven = (tid, mass)
         return tid
 
@@ -242,8 +322,13 @@ class World:
         body = self.model.body(pid)
         factor = 1000.0
         mass = body.mass.mass_kg * factor
-        pb.changeDynamics(bid, -1, mass=mass, localInertiaDiagonal=(body.inertia_diag * factor).tolist(),
-                          physicsClientId=self.c)
+        pb.changeDynamics(
+            bid,
+            -1,
+            mass=mass,
+            localInertiaDiagonal=(body.inertia_diag * factor).tolist(),
+            physicsClientId=self.c,
+        )
         self.driven = (bid, mass)
         if self.fit is not None:
             self.fit.hold([b.pid for b in self.model.bodies].index(pid))
@@ -258,8 +343,9 @@ class World:
         bid, mass = self.driven
         pb.resetBasePositionAndOrientation(bid, list(pos_mm), list(orn), physicsClientId=self.c)
         pb.resetBaseVelocity(bid, list(vel_mm_s), [0, 0, 0], physicsClientId=self.c)
-        pb.applyExternalForce(bid, -1, [0, 0, mass * G_MM_S2], list(pos_mm), pb.WORLD_FRAME,
-                              physicsClientId=self.c)
+        pb.applyExternalForce(
+            bid, -1, [0, 0, mass * G_MM_S2], list(pos_mm), pb.WORLD_FRAME, physicsClientId=self.c
+        )
 
     def _hold_sheet(self) -> None:
         """The blanket only gives way downwards: its sheet moves along z alone
@@ -268,13 +354,20 @@ class World:
         pb, c = self.pb, self.c
         z = pb.getBasePositionAndOrientation(self.sheet, physicsClientId=c)[0][2]
         vz = pb.getBaseVelocity(self.sheet, physicsClientId=c)[0][2]
-        pb.resetBasePositionAndOrientation(self.sheet, [0.0, 0.0, z], [0.0, 0.0, 0.0, 1.0], physicsClientId=c)
+        pb.resetBasePositionAndOrientation(
+            self.sheet, [0.0, 0.0, z], [0.0, 0.0, 0.0, 1.0], physicsClientId=c
+        )
         pb.resetBaseVelocity(self.sheet, [0.0, 0.0, vz], [0.0, 0.0, 0.0], physicsClientId=c)
         up = vz > 0.0
-        if up != self._rebound:              # squeezed / springing back: the blanket's two dampings
+        if up != self._rebound:  # squeezed / springing back: the blanket's two dampings
             self._rebound = up
-            pb.changeDynamics(self.floor_id, -1, contactStiffness=self._blanket_k,
-                              contactDamping=self._blanket_c_up if up else self._blanket_c, physicsClientId=c)
+            pb.changeDynamics(
+                self.floor_id,
+                -1,
+                contactStiffness=self._blanket_k,
+                contactDamping=self._blanket_c_up if up else self._blanket_c,
+                physicsClientId=c,
+            )
 
     def step(self) -> None:
         if self.sheet is not None:

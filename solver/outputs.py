@@ -6,18 +6,20 @@ whatever the caller's partial writer adds, never DIR/puzzle.json. Everything
 is staged and moved into place only at the end (dissect.io.staged_output); a
 success removes a stale partial/ of an earlier failure.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Callable
 
 from dissect.core.io import staged_output, write_json_atomic
-
-from dissect.render.preview import form_image, puzzle_overview
 from dissect.core.puzzle import save
+from dissect.render.preview import form_image, puzzle_overview
 
 
-def write_run(out_dir, puzzle, report: dict, write_partial: Callable[[Path], None] | None = None) -> None:
+def write_run(
+    out_dir, puzzle, report: dict, write_partial: Callable[[Path], None] | None = None
+) -> None:
     """`puzzle` (solver.puzzle.Puzzle, or None for a failed run) and its
     report into out_dir; `write_partial(dir)` adds a failed run's partial
     result to DIR/partial/."""

@@ -1,5 +1,6 @@
 """The SAT toolkit shared by the exact searches (interlock.exact, design.endgame):
 clause building, face-neighbour lists, the solver's name and its conflict counts."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -7,7 +8,7 @@ import numpy as np
 from dissect.core.grid import DIR_VECTORS
 
 SOLVER = "cadical195"
-CHUNK_CONFLICTS = 5000   # conflicts per solver call between clock readings
+CHUNK_CONFLICTS = 5000  # conflicts per solver call between clock readings
 
 
 def face_neighbours(vox: np.ndarray, idx: np.ndarray) -> list[list[int]]:
@@ -46,7 +47,7 @@ class ClauseBuilder:
     def _connectivity(self):
         """Each piece a tree rooted at its lowest-numbered voxel (see module doc)."""
         N, m, x = self.N, self.m, self.x
-        K = max(2, self.hi)   # distances 0 .. K-1
+        K = max(2, self.hi)  # distances 0 .. K-1
         # le[v, k]: dist(v) <= k for k = 0 .. K-2 (dist <= K-1 always holds)
         le = self.new(N * (K - 1)).reshape(N, K - 1)
         for v in range(N):
@@ -83,7 +84,8 @@ class ClauseBuilder:
             self.add([le[v, 0]] + parents)
 
     def _sizes(self):
-        from pysat.card import CardEnc, EncType   # imported by solve() first
+        from pysat.card import CardEnc, EncType  # imported by solve() first
+
         for i in range(self.m):
             lits = [int(v) for v in self.x[:, i]]
             for enc, bound in ((CardEnc.atleast, self.lo), (CardEnc.atmost, self.hi)):
@@ -95,7 +97,9 @@ class ClauseBuilder:
         """Every node of `need` is reachable from `root` through `nodes` along
         edge(i, j), a literal or a constant True/False (layered encoding,
         len(nodes) - 1 layers)."""
-        prev = {j: (True if j == root else False) for j in nodes}   # True/False constants or a literal
+        prev = {
+            j: (True if j == root else False) for j in nodes
+        }  # True/False constants or a literal
         for _ in range(len(nodes) - 1):
             cur = {}
             for j in nodes:
@@ -139,5 +143,5 @@ def spent_conflicts(s, calls: int, chunk: int = CHUNK_CONFLICTS) -> int:
     upper bound `calls` x `chunk`."""
     try:
         return int(s.accum_stats().get("conflicts", 0))
-    except NotImplementedError:   # solvers without statistics: an upper bound
+    except NotImplementedError:  # solvers without statistics: an upper bound
         return calls * chunk

@@ -24,6 +24,7 @@ then the second model's scale is fine-tuned (a few secant steps on the voxel
 count, which grows like scale^3) until the two voxel counts are as close as
 the grid allows (typically < 1 %, always checked against 5 %).
 """
+
 from __future__ import annotations
 
 import warnings as _warnings
@@ -34,13 +35,12 @@ import numpy as np
 from scipy import ndimage
 
 from dissect.core.errors import InputError
-
 from dissect.core.grid import FACE6, boundary
 
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
 SAMPLES_PER_AXIS = 4
 MIN_RES, MAX_RES = 4, 64
-MAX_AMBIGUOUS = 0.10   # share of inside centres with 0.25 < |w| < 0.75 we tolerate
+MAX_AMBIGUOUS = 0.10  # share of inside centres with 0.25 < |w| < 0.75 we tolerate
 
 UP_AXES = {
     # name: rotation taking that mesh axis to +z (proper rotations)
@@ -75,11 +75,12 @@ class MeshInfo:
 @dataclass
 class VoxelModel:
     """One voxelized form. Grid axes are the rotated mesh axes; +z is up."""
+
     name: str
-    occupancy: np.ndarray        # (nx, ny, nz) bool
-    noticeability: np.ndarray    # (nx, ny, nz) float32 in [0, 1]; 0 outside and inside
-    pitch: float                 # voxel edge in the input mesh's units
-    transform: np.ndarray        # 4x4: input mesh coordinates -> voxel coordinates
+    occupancy: np.ndarray  # (nx, ny, nz) bool
+    noticeability: np.ndarray  # (nx, ny, nz) float32 in [0, 1]; 0 outside and inside
+    pitch: float  # voxel edge in the input mesh's units
+    transform: np.ndarray  # 4x4: input mesh coordinates -> voxel coordinates
     mesh: MeshInfo | None = None
 
     @property
@@ -92,13 +93,16 @@ class VoxelModel:
 
     def source(self) -> dict:
         """The puzzle.json `source` entry of this form."""
-        return {"mesh": Path(self.mesh.path).name if self.mesh else None,
-                "pitch": float(self.pitch),
-                "transform": np.round(self.transform, 9).tolist(),
-                "rule": "voxel centre inside (generalized winding number > 0.5)"}
+        return {
+            "mesh": Path(self.mesh.path).name if self.mesh else None,
+            "pitch": float(self.pitch),
+            "transform": np.round(self.transform, 9).tolist(),
+            "rule": "voxel centre inside (generalized winding number > 0.5)",
+        }
 
 
 # ------------------------------------------------------------------ loading
+
 
 def load_mesh(path, up: str = "z", *, up_param: str = "up"):
     """Load a mesh file with trimesh (scenes are merged), repair what trimesh
@@ -114,8 +118,10 @@ def load_mesh(path, up: str = "z", *, up_param: str = "up"):
     if path.stat().st_size == 0:
         raise InputError(f"{path} is empty")
     if path.suffix.lower() not in MESH_SUFFIXES:
-        raise InputError(f"{path}: unsupported mesh format {path.suffix!r}; use one of "
-                         + ", ".join(s[1:].upper() for s in MESH_SUFFIXES))
+        raise InputError(
+            f"{path}: unsupported mesh format {path.suffix!r}; use one of "
+            + ", ".join(s[1:].upper() for s in MESH_SUFFIXES)
+        )
     rot = up_rotation(up, up_param)
     try:
         with _warnings.catch_warnings():
@@ -126,8 +132,11 @@ def load_mesh(path, up: str = "z", *, up_param: str = "up"):
     if not isinstance(loaded, trimesh.Trimesh) or len(getattr(loaded, "faces", [])) == 0:
         raise InputError(f"{path} contains no triangles")
     # Drop UVs/normals so that vertices split at texture seams merge again.
-    mesh = trimesh.Trimesh(vertices=np.asarray(loaded.vertices, dtype=float),
-                           faces=np.asarray(loaded.faces), process=True)
+    mesh = trimesh.Trimesh(
+        vertices=np.asarray(loaded.vertices, dtype=float),
+        faces=np.asarray(loaded.faces),
+        process=True,
+    )
     if len(mesh.faces) == 0 or not np.isfinite(mesh.vertices).all():
         raise InputError(f"{path} contains no valid triangles")
     info = MeshInfo(str(path), int(len(mesh.faces)), bool(mesh.is_watertight), False)
@@ -147,8 +156,10 @@ def load_mesh(path, up: str = "z", *, up_param: str = "up"):
         info.repaired.append("inverted normals")
     info.watertight = bool(mesh.is_watertight)
     if not info.watertight:
-        info.warnings.append(f"{path.name} is not watertight even after repair; the inside is "
-                             "decided by the winding number")
+        info.warnings.append(
+            f"{path.name} is not watertight even after repair; the inside is "
+            "decided by the winding number"
+        )
     mesh.apply_transform(_affine(rot))
     return mesh, info
 
@@ -168,9 +179,12 @@ class InsideOracle:
 
     def winding(self, points: np.ndarray) -> np.ndarray:
         import igl
+
         if len(points) == 0:
             return np.zeros(0)
-        return np.abs(igl.fast_winding_number(self.V, self.F, np.ascontiguousarray(points, dtype=np.float64)))
+        return np.abs(
+            igl.fast_winding_number(self.V, self.F, np.ascontiguousarray(points, dtype=np.float64))
+        )
 
 
 def _volume(mesh, oracle: InsideOracle, n: int = 64) -> float:
@@ -186,6 +200,7 @@ def _volume(mesh, oracle: InsideOracle, n: int = 64) -> float:
 
 
 # --------------------------------------------------------------- voxelizing
+
 
 def _classify(mesh, oracle: InsideOracle, pitch: float, offset: float = 0.0):
     """Centre-inside occupancy of the mesh at `pitch` on a grid centred on the
@@ -220,7 +235,9 @@ def _crop(occ: np.ndarray, origin: np.ndarray, pitch: float):
     return occ[sl], origin + lo * pitch
 
 
-def _noticeability(occ: np.ndarray, origin: np.ndarray, pitch: float, oracle: InsideOracle) -> np.ndarray:
+def _noticeability(
+    occ: np.ndarray, origin: np.ndarray, pitch: float, oracle: InsideOracle
+) -> np.ndarray:
     s = SAMPLES_PER_AXIS
     N = np.zeros(occ.shape, dtype=np.float32)
     bnd = np.argwhere(boundary(occ))
@@ -229,7 +246,7 @@ def _noticeability(occ: np.ndarray, origin: np.ndarray, pitch: float, oracle: In
     sub = (np.stack(np.meshgrid(*[np.arange(s)] * 3, indexing="ij"), -1).reshape(-1, 3) + 0.5) / s
     pts = origin + (bnd[:, None, :] + sub[None, :, :]) * pitch
     frac = (oracle.winding(pts.reshape(-1, 3)) > 0.5).reshape(len(bnd), -1).mean(1)
-    N[tuple(bnd.T)] = np.maximum(frac, 1.0 / s ** 3)
+    N[tuple(bnd.T)] = np.maximum(frac, 1.0 / s**3)
     return N
 
 
@@ -264,22 +281,37 @@ def check_resolution(resolution: int) -> None:
 
 
 def _check_volume(info: MeshInfo, vol: float, mesh) -> None:
-    if not np.isfinite(vol) or vol <= 1e-12 * max(1e-300, float(np.prod(np.maximum(mesh.extents, 1e-300)))) \
-            or vol <= 0 or float(mesh.extents.min()) <= 0:
+    if (
+        not np.isfinite(vol)
+        or vol <= 1e-12 * max(1e-300, float(np.prod(np.maximum(mesh.extents, 1e-300))))
+        or vol <= 0
+        or float(mesh.extents.min()) <= 0
+    ):
         raise InputError(f"{info.path} has zero volume (a flat or open surface encloses nothing)")
 
 
 def _check_inside(info: MeshInfo, occ: np.ndarray, amb: float) -> None:
     if not occ.any():
-        raise InputError(f"{info.path}: no voxel centre lies inside the mesh at this resolution "
-                         "(it is too thin, or its surface is open); raise `resolution` or close the mesh")
+        raise InputError(
+            f"{info.path}: no voxel centre lies inside the mesh at this resolution "
+            "(it is too thin, or its surface is open); raise `resolution` or close the mesh"
+        )
     if not info.watertight and amb > MAX_AMBIGUOUS:
-        raise InputError(f"{info.path}: cannot determine the inside of the mesh ({100 * amb:.0f}% of "
-                         "the voxels near it are ambiguous); it is an open surface, close its holes")
+        raise InputError(
+            f"{info.path}: cannot determine the inside of the mesh ({100 * amb:.0f}% of "
+            "the voxels near it are ambiguous); it is an open surface, close its holes"
+        )
 
 
-def voxelize_pair(path_a, path_b, resolution: int, *, up_a: str = "z", up_b: str = "z",
-                  names: tuple[str, str] | None = None) -> tuple[VoxelModel, VoxelModel, dict]:
+def voxelize_pair(
+    path_a,
+    path_b,
+    resolution: int,
+    *,
+    up_a: str = "z",
+    up_b: str = "z",
+    names: tuple[str, str] | None = None,
+) -> tuple[VoxelModel, VoxelModel, dict]:
     """Two meshes at one pitch with (nearly) equal voxel counts (section 3).
 
     Returns the two models and a dict of parameters (pitch, scales, counts)."""
@@ -310,13 +342,22 @@ def voxelize_pair(path_a, path_b, resolution: int, *, up_a: str = "z", up_b: str
             t, target, occ_a, org_a = t2, cnt_a, occ_a2, org_a2
     diff = abs(cnt - target) / max(target, 1)
     if diff > 0.05:
-        raise InputError(f"the voxel counts of {na} ({target}) and {nb} ({cnt}) differ by "
-                         f"{100 * diff:.1f}% at resolution {resolution}; raise `resolution`")
+        raise InputError(
+            f"the voxel counts of {na} ({target}) and {nb} ({cnt}) differ by "
+            f"{100 * diff:.1f}% at resolution {resolution}; raise `resolution`"
+        )
     ma = _model(na, info_a, oa, pitch / t, up_a, occ_a, org_a)
     mb = _model(nb, info_b, ob, pitch / s, up_b, occ_b, org_b)
-    params = {"resolution": resolution, "pitch": pitch, "scale_a": t, "scale_b": s, "volume_scale_b": s0,
-              "voxels": [ma.voxels, mb.voxels], "count_difference": diff,
-              "count_search": [[float(a), float(o), int(c)] for a, o, c in tried]}
+    params = {
+        "resolution": resolution,
+        "pitch": pitch,
+        "scale_a": t,
+        "scale_b": s,
+        "volume_scale_b": s0,
+        "voxels": [ma.voxels, mb.voxels],
+        "count_difference": diff,
+        "count_search": [[float(a), float(o), int(c)] for a, o, c in tried],
+    }
     return ma, mb, params
 
 
@@ -348,8 +389,13 @@ def _match_count(mesh, oracle, pitch, s0, target, tolerance=0.005):
         if done() or cnt == 0:
             break
         s = s * (target / cnt) ** (1.0 / 3.0)
-    scales = sorted({round(t[0], 12) for t in tried}, key=lambda v: abs(
-        min((c for a, o, c in tried if round(a, 12) == v), key=lambda c: abs(c - target)) - target))[:2]
+    scales = sorted(
+        {round(t[0], 12) for t in tried},
+        key=lambda v: abs(
+            min((c for a, o, c in tried if round(a, 12) == v), key=lambda c: abs(c - target))
+            - target
+        ),
+    )[:2]
     for sc in scales:
         for off in (0.5, 0.25, 0.75):
             if done():

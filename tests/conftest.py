@@ -9,8 +9,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def run_cli(*args, cwd=None):
     """Run `python -m dissect ...` in a subprocess; returns CompletedProcess."""
-    return subprocess.run([sys.executable, "-m", "dissect", *map(str, args)], cwd=cwd or ROOT,
-                          capture_output=True, text=True)
+    return subprocess.run(
+        [sys.executable, "-m", "dissect", *map(str, args)],
+        cwd=cwd or ROOT,
+        capture_output=True,
+        text=True,
+    )
 
 
 @pytest.fixture

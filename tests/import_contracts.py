@@ -11,6 +11,7 @@ lint-imports runs on that copy.
 `layout(dest)` builds the tree (tests/test_architecture.py also uses it to
 check that a wrong-way import fails).
 """
+
 from __future__ import annotations
 
 import os
@@ -29,8 +30,12 @@ def layout(dest: Path) -> Path:
     dest/<dotted/name>; returns dest."""
     conf = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
     for name, folder in sorted(conf["package-dir"].items()):
-        shutil.copytree(ROOT / folder, dest / name.replace(".", "/"), dirs_exist_ok=True,
-                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        shutil.copytree(
+            ROOT / folder,
+            dest / name.replace(".", "/"),
+            dirs_exist_ok=True,
+            ignore=shutil.ignore_patterns("__pycache__", "*.pyc"),
+        )
     return dest
 
 
@@ -38,8 +43,13 @@ def run(tree: Path) -> subprocess.CompletedProcess:
     """lint-imports with pyproject's contracts on the installed-layout `tree`."""
     env = dict(os.environ, PYTHONPATH=str(tree))
     exe = Path(sys.executable).with_name("lint-imports")
-    return subprocess.run([str(exe), str(ROOT / "pyproject.toml"), "--no-cache", "--no-logo"],
-                          cwd=tree, env=env, capture_output=True, text=True)
+    return subprocess.run(
+        [str(exe), str(ROOT / "pyproject.toml"), "--no-cache", "--no-logo"],
+        cwd=tree,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
 
 
 def main() -> int:

@@ -1,5 +1,6 @@
 """`dissect build` end to end on a small procedural pair: every output exists
 and the piece ids agree across puzzle.json, the fab manifest and the manual."""
+
 import json
 import shutil
 
@@ -11,14 +12,37 @@ import trimesh
 def built(tmp_path_factory):
     import subprocess
     import sys
+
     from tests.conftest import ROOT
+
     d = tmp_path_factory.mktemp("build")
     trimesh.creation.box((6, 4, 4)).export(d / "brick_a.stl")
     trimesh.creation.box((4, 4, 6)).export(d / "brick_b.stl")
     out = d / "out"
-    r = subprocess.run([sys.executable, "-m", "dissect", "build", d / "brick_a.stl", d / "brick_b.stl",
-                        "--pieces", "4", "-r", "6", "--printer", "prusa-mk4", "--voxel-size", "10",
-                        "--quiet", "-o", out], capture_output=True, text=True, cwd=ROOT)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "dissect",
+            "build",
+            d / "brick_a.stl",
+            d / "brick_b.stl",
+            "--pieces",
+            "4",
+            "-r",
+            "6",
+            "--printer",
+            "prusa-mk4",
+            "--voxel-size",
+            "10",
+            "--quiet",
+            "-o",
+            out,
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     return r, out
 
 
@@ -32,8 +56,14 @@ def test_build_succeeds_with_summary(built):
 def test_every_output_exists(built):
     r, out = built
     assert r.returncode == 0, r.stderr
-    for rel in ("puzzle.json", "report.json", "sim.json", "fab/manifest.json", "manual/manual.pdf",
-                "manual/manual.html"):
+    for rel in (
+        "puzzle.json",
+        "report.json",
+        "sim.json",
+        "fab/manifest.json",
+        "manual/manual.pdf",
+        "manual/manual.html",
+    ):
         assert (out / rel).exists(), rel
     assert list((out / "fab" / "pieces").glob("piece_*.stl"))
     assert not [p for p in out.rglob("*") if p.name.endswith((".tmp", ".partial"))]
@@ -43,7 +73,9 @@ def test_ids_agree(built):
     r, out = built
     assert r.returncode == 0, r.stderr
     puzzle_ids = sorted(p["id"] for p in json.loads((out / "puzzle.json").read_text())["pieces"])
-    manifest_ids = sorted(p["id"] for p in json.loads((out / "fab" / "manifest.json").read_text())["pieces"])
+    manifest_ids = sorted(
+        p["id"] for p in json.loads((out / "fab" / "manifest.json").read_text())["pieces"]
+    )
     index = json.loads((out / "manual" / "manual.json").read_text())
     manual_ids = sorted({st["piece"] for sec in index["sections"] for st in sec["steps"]})
     assert puzzle_ids == manifest_ids == manual_ids
@@ -61,8 +93,19 @@ def test_gcode_and_times(built):
 def test_unknown_printer_fails_before_design(cli, tmp_path):
     trimesh.creation.box((6, 4, 4)).export(tmp_path / "a.stl")
     out = tmp_path / "out"
-    r = cli("build", tmp_path / "a.stl", tmp_path / "a.stl", "--pieces", "4", "-r", "6",
-            "--printer", "no-such-printer", "-o", out)
+    r = cli(
+        "build",
+        tmp_path / "a.stl",
+        tmp_path / "a.stl",
+        "--pieces",
+        "4",
+        "-r",
+        "6",
+        "--printer",
+        "no-such-printer",
+        "-o",
+        out,
+    )
     assert r.returncode == 2 and "no-such-printer" in r.stderr
     assert not out.exists()
 
@@ -76,7 +119,17 @@ def _bricks(d):
 def test_a_failing_stage_is_named_and_earlier_outputs_stay(cli, tmp_path):
     # 200 mm voxels: the pieces cannot fit a Prusa MINI, so fab fails after design and verify
     out = tmp_path / "out"
-    r = cli("build", *_bricks(tmp_path), "--printer", "prusa-mini", "--voxel-size", "200", "--quiet", "-o", out)
+    r = cli(
+        "build",
+        *_bricks(tmp_path),
+        "--printer",
+        "prusa-mini",
+        "--voxel-size",
+        "200",
+        "--quiet",
+        "-o",
+        out,
+    )
     assert r.returncode == 2
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "fab" in lines[0] and "voxel" in lines[0]
@@ -95,7 +148,17 @@ def test_a_new_design_drops_the_old_builds_later_outputs(cli, tmp_path):
         (out / d).mkdir()
         (out / d / "old.txt").write_text("from the earlier build")
     (out / "sim.json").write_text("{}")
-    r = cli("build", *_bricks(tmp_path), "--printer", "prusa-mini", "--voxel-size", "200", "--quiet", "-o", out)
+    r = cli(
+        "build",
+        *_bricks(tmp_path),
+        "--printer",
+        "prusa-mini",
+        "--voxel-size",
+        "200",
+        "--quiet",
+        "-o",
+        out,
+    )
     assert r.returncode == 2
     assert '"old"' not in (out / "puzzle.json").read_text()
     assert not any((out / name).exists() for name in ("fab", "sim", "sim.json", "manual"))
@@ -106,26 +169,51 @@ def test_ctrl_c_leaves_no_half_written_file(tmp_path):
     import subprocess
     import sys
     import time
+
     from tests.conftest import ROOT
+
     out = tmp_path / "out"
     # A runner that started us in the background may have SIGINT ignored, and
     # children inherit that: give the build the default disposition (Python
     # then installs its KeyboardInterrupt handler), as in a terminal.
-    p = subprocess.Popen([sys.executable, "-m", "dissect", "build", *_bricks(tmp_path), "--printer", "prusa-mk4",
-                          "--voxel-size", "10", "--quiet", "-o", out],
-                         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "dissect",
+            "build",
+            *_bricks(tmp_path),
+            "--printer",
+            "prusa-mk4",
+            "--voxel-size",
+            "10",
+            "--quiet",
+            "-o",
+            out,
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     deadline = time.time() + 240
-    while not (out / "fab" / "manifest.json").exists() and p.poll() is None and time.time() < deadline:
+    while (
+        not (out / "fab" / "manifest.json").exists() and p.poll() is None and time.time() < deadline
+    ):
         time.sleep(0.1)
     assert p.poll() is None, "the build ended before the sim stage"
-    time.sleep(1.0)                      # well inside the sim stage (it takes 10-30 s)
+    time.sleep(1.0)  # well inside the sim stage (it takes 10-30 s)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
     # what was written is whole: earlier stages complete, the interrupted one absent
     json.loads((out / "puzzle.json").read_text())
     json.loads((out / "fab" / "manifest.json").read_text())
-    assert not (out / "sim.json").exists() and not (out / "sim").exists() and not (out / "manual").exists()
+    assert (
+        not (out / "sim.json").exists()
+        and not (out / "sim").exists()
+        and not (out / "manual").exists()
+    )
     leftovers = [q for q in tmp_path.rglob("*") if q.name.endswith(".partial") or ".tmp" in q.name]
     assert leftovers == []

@@ -1,4 +1,5 @@
 """`dissect design` end to end on small procedural pairs (meshes made here)."""
+
 import json
 
 import pytest
@@ -33,8 +34,10 @@ def design(cli, tmp_path, a, b, *extra):
     return r, out
 
 
-@pytest.mark.parametrize("pair,pieces,res", [(("cube", "cube"), 5, 6), (("brick_a", "brick_b"), 4, 6),
-                                             (("lblock", "box"), 4, 8)])
+@pytest.mark.parametrize(
+    "pair,pieces,res",
+    [(("cube", "cube"), 5, 6), (("brick_a", "brick_b"), 4, 6), (("lblock", "box"), 4, 8)],
+)
 def test_design_valid_end_to_end(cli, tmp_path, meshes, pair, pieces, res):
     r, out = design(cli, tmp_path, meshes[pair[0]], meshes[pair[1]], "--pieces", pieces, "-r", res)
     assert r.returncode == 0, r.stderr
@@ -48,7 +51,10 @@ def test_design_valid_end_to_end(cli, tmp_path, meshes, pair, pieces, res):
         assert key in report
     assert set(report["search"]) >= {"candidates_generated", "rejected", "backtracks"}
     for a in report["appearance"]:
-        assert a["after_postprocess"]["deleted_boundary"] <= a["before_postprocess"]["deleted_boundary"]
+        assert (
+            a["after_postprocess"]["deleted_boundary"]
+            <= a["before_postprocess"]["deleted_boundary"]
+        )
     for f in p.forms:
         assert (out / f"{f.name}.png").stat().st_size > 1000
     # every piece's removal order and direction are in the file for both forms
@@ -57,16 +63,43 @@ def test_design_valid_end_to_end(cli, tmp_path, meshes, pair, pieces, res):
 
 
 def test_same_seed_same_bytes(cli, tmp_path, meshes):
-    r1, o1 = design(cli, tmp_path / "a", meshes["brick_a"], meshes["brick_b"], "--pieces", 4, "-r", 6, "--seed", 3)
-    r2, o2 = design(cli, tmp_path / "b", meshes["brick_a"], meshes["brick_b"], "--pieces", 4, "-r", 6, "--seed", 3)
+    r1, o1 = design(
+        cli,
+        tmp_path / "a",
+        meshes["brick_a"],
+        meshes["brick_b"],
+        "--pieces",
+        4,
+        "-r",
+        6,
+        "--seed",
+        3,
+    )
+    r2, o2 = design(
+        cli,
+        tmp_path / "b",
+        meshes["brick_a"],
+        meshes["brick_b"],
+        "--pieces",
+        4,
+        "-r",
+        6,
+        "--seed",
+        3,
+    )
     assert r1.returncode == 0 and r2.returncode == 0
     assert (o1 / "puzzle.json").read_bytes() == (o2 / "puzzle.json").read_bytes()
 
 
-@pytest.mark.parametrize("args,needle", [(["--pieces", "1"], "at least 2"),
-                                         (["--pieces", "400", "-r", "6"], "too many"),
-                                         (["--pieces", "4", "-r", "3"], "outside 4..64"),
-                                         (["--pieces", "4", "--time-limit", "-1"], "positive")])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["--pieces", "1"], "at least 2"),
+        (["--pieces", "400", "-r", "6"], "too many"),
+        (["--pieces", "4", "-r", "3"], "outside 4..64"),
+        (["--pieces", "4", "--time-limit", "-1"], "positive"),
+    ],
+)
 def test_impossible_requests_exit_2(cli, tmp_path, meshes, args, needle):
     r, out = design(cli, tmp_path, meshes["cube"], meshes["cube"], *args)
     assert r.returncode == 2, r.stderr
@@ -76,8 +109,20 @@ def test_impossible_requests_exit_2(cli, tmp_path, meshes, args, needle):
 
 def test_time_limit_writes_partial_only(cli, tmp_path, meshes):
     out = tmp_path / "out"
-    r = cli("design", meshes["lblock"], meshes["box"], "--pieces", "5", "-r", "8", "--quiet",
-            "--time-limit", "0.01", "-o", out)
+    r = cli(
+        "design",
+        meshes["lblock"],
+        meshes["box"],
+        "--pieces",
+        "5",
+        "-r",
+        "8",
+        "--quiet",
+        "--time-limit",
+        "0.01",
+        "-o",
+        out,
+    )
     assert r.returncode == 1 and "time limit" in r.stderr
     assert not (out / "puzzle.json").exists()
     assert (out / "partial" / "report.json").exists()
@@ -87,7 +132,19 @@ def test_design_never_overwrites_with_a_failure(cli, tmp_path, meshes):
     r, out = design(cli, tmp_path, meshes["brick_a"], meshes["brick_b"], "--pieces", 4, "-r", 6)
     assert r.returncode == 0
     before = (out / "puzzle.json").read_bytes()
-    r = cli("design", meshes["lblock"], meshes["box"], "--pieces", "5", "-r", "8", "--quiet",
-            "--time-limit", "0.01", "-o", out)
+    r = cli(
+        "design",
+        meshes["lblock"],
+        meshes["box"],
+        "--pieces",
+        "5",
+        "-r",
+        "8",
+        "--quiet",
+        "--time-limit",
+        "0.01",
+        "-o",
+        out,
+    )
     assert r.returncode == 1
     assert (out / "puzzle.json").read_bytes() == before

@@ -1,4 +1,5 @@
 """dissect.io.staged_output: all-or-nothing outputs."""
+
 import pytest
 
 from dissect.core.io import staged_output
@@ -25,7 +26,7 @@ def test_failure_leaves_everything_as_it_was(tmp_path):
             (tmp / "puzzle.json").write_text("half")
             raise KeyboardInterrupt
     assert (out / "puzzle.json").read_text() == "old"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]   # no temp dir left behind
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no temp dir left behind
 
 
 def test_a_new_failure_keeps_the_old_result_and_adds_its_partial(tmp_path):

@@ -1,6 +1,7 @@
 """The assembly manual (`dissect manual`, fab.manual.write_manual) on
 procedural puzzles: page count, step pictures, arrows against the camera,
 a self-contained HTML, optional fab / sim inputs, bad input and determinism."""
+
 import json
 import re
 from html.parser import HTMLParser
@@ -10,17 +11,17 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from dissect.core import puzzle as pz
+from dissect.core import samples
 from dissect.core.errors import InputError
+from dissect.core.grid import DIR_INDEX, DIR_VECTORS
 from dissect.manual import write_manual
 from dissect.manual.compose import PARTS_PER_PAGE, page_count
 from dissect.manual.plan import plan
 from dissect.manual.samples import peeled, stack_and_row
-from dissect.core import puzzle as pz
-from dissect.core import samples
-from dissect.core.grid import DIR_INDEX, DIR_VECTORS
 from dissect.render.draw import Camera
 
-WIDTH = 480   # small pictures keep the tests fast; the layout is resolution independent
+WIDTH = 480  # small pictures keep the tests fast; the layout is resolution independent
 
 
 def pdf_pages(path) -> int:
@@ -32,20 +33,30 @@ def pdf_pages(path) -> int:
 def cups_manual(tmp_path_factory):
     out = tmp_path_factory.mktemp("cups") / "manual"
     calls = []
-    res = write_manual(samples.nested_cups(), out, progress=lambda d, t, n: calls.append((d, t, n)),
-                       image_width=WIDTH)
+    res = write_manual(
+        samples.nested_cups(),
+        out,
+        progress=lambda d, t, n: calls.append((d, t, n)),
+        image_width=WIDTH,
+    )
     return out, res, calls
 
 
 def test_plan_follows_the_disassembly_lists():
-    p = samples.nested_cups()   # form a: 3 out along -x, then 1 out along +z; piece 2 stays
+    p = samples.nested_cups()  # form a: 3 out along -x, then 1 out along +z; piece 2 stays
     secs = plan(p)
     assert [s.kind for s in secs] == ["build", "takeapart", "build"]
     b = secs[0].moves
-    assert [(m.kind, m.piece, m.motion) for m in b] == [("place", 2, None), ("insert", 1, "-z"),
-                                                         ("insert", 3, "+x")]
+    assert [(m.kind, m.piece, m.motion) for m in b] == [
+        ("place", 2, None),
+        ("insert", 1, "-z"),
+        ("insert", 3, "+x"),
+    ]
     assert b[2].present == (2, 1)
-    assert [(m.kind, m.piece, m.motion) for m in secs[1].moves] == [("remove", 3, "-x"), ("remove", 1, "+z")]
+    assert [(m.kind, m.piece, m.motion) for m in secs[1].moves] == [
+        ("remove", 3, "-x"),
+        ("remove", 1, "+z"),
+    ]
     # form b is built in the reverse of its own list
     dis_b = p.forms[1].disassembly
     assert [m.piece for m in secs[2].moves[1:]] == [s.piece for s in reversed(dis_b)]
@@ -100,7 +111,9 @@ def test_arrow_points_along_the_motion(cups_manual, tmp_path, which):
     if which == "cups":
         res = cups_manual[1]
     else:
-        res = write_manual(peeled(8, size=(5, 5, 5), forms=1, seed=3), tmp_path / "m", image_width=WIDTH)
+        res = write_manual(
+            peeled(8, size=(5, 5, 5), forms=1, seed=3), tmp_path / "m", image_width=WIDTH
+        )
     checked = 0
     for s in res["steps"]:
         if s["motion"] is None:
@@ -145,7 +158,7 @@ def test_html_references_only_files_inside_dir(cups_manual):
     text = (out / "manual.html").read_text(encoding="utf-8")
     parser = _Refs()
     parser.feed(text)
-    parser.refs += re.findall(r"url\(['\"]?([^'\")]+)", text)   # inline CSS
+    parser.refs += re.findall(r"url\(['\"]?([^'\")]+)", text)  # inline CSS
     assert parser.refs, "no references at all?"
     root = out.resolve()
     images = 0
@@ -157,7 +170,7 @@ def test_html_references_only_files_inside_dir(cups_manual):
         target = (out / ref).resolve()
         assert target.is_relative_to(root) and target.is_file(), ref
         images += 1
-    assert images == 2 + 3 + len(res["steps"])        # covers, parts, steps
+    assert images == 2 + 3 + len(res["steps"])  # covers, parts, steps
     assert "http://" not in text and "https://" not in text and "<script" not in text
 
 
@@ -173,9 +186,16 @@ def test_two_different_forms_and_parts_pages(tmp_path):
     p = stack_and_row(3)
     res = write_manual(p, tmp_path / "m", image_width=WIDTH)
     got = [(s["kind"], s["piece"], s["motion"]) for s in res["steps"]]
-    assert got == [("place", 1, None), ("insert", 2, "-z"), ("insert", 3, "-z"),
-                   ("remove", 3, "+z"), ("remove", 2, "+z"),
-                   ("place", 1, None), ("insert", 2, "-y"), ("insert", 3, "-y")]
+    assert got == [
+        ("place", 1, None),
+        ("insert", 2, "-z"),
+        ("insert", 3, "-z"),
+        ("remove", 3, "+z"),
+        ("remove", 2, "+z"),
+        ("place", 1, None),
+        ("insert", 2, "-y"),
+        ("insert", 3, "-y"),
+    ]
     assert res["pages"] == pdf_pages(res["pdf"]) == page_count(3, 8)
     # many pieces: the parts list runs over several pages
     assert page_count(PARTS_PER_PAGE + 1, 0) == 1 + 2 + 1
@@ -190,40 +210,95 @@ def test_two_different_forms_and_parts_pages(tmp_path):
 
 def _manifest(sliced: bool) -> dict:
     t = 5130 if sliced else None
-    return {"printer": "prusa-mk4", "printer_name": "Original Prusa MK4", "voxel_size_mm": 10.0,
-            "clearance_mm": 0.2, "labels": True, "material": "PLA",
-            "pieces": [{"id": 1, "mass_g": 2.5, "plate": 1, "label": {"text": "1", "kind": "hidden"},
-                        "size_mm": [29.8, 19.8, 29.8]},
-                       {"id": 2, "mass_g": "heavy", "plate": 1},            # a mistyped field is skipped
-                       {"id": 3, "plate": 2}, {"no_id": True}],
-            "plates": [{"index": 1, "pieces": [1, 2], "gcode": None, "print_time_s": t,
-                        "print_time": "1h 25m 30s" if sliced else None, "filament_g": 31.2 if sliced else None},
-                       {"index": 2, "pieces": [3]}],
-            "totals": {"pieces": 3, "plates": 2, "print_time_s": t, "filament_g": 40.5 if sliced else None}}
+    return {
+        "printer": "prusa-mk4",
+        "printer_name": "Original Prusa MK4",
+        "voxel_size_mm": 10.0,
+        "clearance_mm": 0.2,
+        "labels": True,
+        "material": "PLA",
+        "pieces": [
+            {
+                "id": 1,
+                "mass_g": 2.5,
+                "plate": 1,
+                "label": {"text": "1", "kind": "hidden"},
+                "size_mm": [29.8, 19.8, 29.8],
+            },
+            {"id": 2, "mass_g": "heavy", "plate": 1},  # a mistyped field is skipped
+            {"id": 3, "plate": 2},
+            {"no_id": True},
+        ],
+        "plates": [
+            {
+                "index": 1,
+                "pieces": [1, 2],
+                "gcode": None,
+                "print_time_s": t,
+                "print_time": "1h 25m 30s" if sliced else None,
+                "filament_g": 31.2 if sliced else None,
+            },
+            {"index": 2, "pieces": [3]},
+        ],
+        "totals": {
+            "pieces": 3,
+            "plates": 2,
+            "print_time_s": t,
+            "filament_g": 40.5 if sliced else None,
+        },
+    }
 
 
 def test_fab_manifest_and_sim_report_read_defensively(tmp_path):
     fab = tmp_path / "fab"
     fab.mkdir()
     (fab / "manifest.json").write_text(json.dumps(_manifest(sliced=False)))
-    sim = {"steady": False, "forms": [
-        {"name": "cups_a", "steady": True, "tests": [
-            {"test": "shake-held-x", "pass": True, "max_displacement_voxels": 0.01, "max_rotation_deg": 0.1,
-             "worst_piece": 2}]},
-        {"name": "cups_b", "tests": [{"test": "drop", "pass": False, "max_displacement_voxels": "far"}]}],
-        "parameters": {"friction": 0.35, "seed": 0, "nested": {"ignored": 1}}}
-    res = write_manual(samples.nested_cups(), tmp_path / "m", fab_dir=fab, sim_report=sim, image_width=WIDTH)
+    sim = {
+        "steady": False,
+        "forms": [
+            {
+                "name": "cups_a",
+                "steady": True,
+                "tests": [
+                    {
+                        "test": "shake-held-x",
+                        "pass": True,
+                        "max_displacement_voxels": 0.01,
+                        "max_rotation_deg": 0.1,
+                        "worst_piece": 2,
+                    }
+                ],
+            },
+            {
+                "name": "cups_b",
+                "tests": [{"test": "drop", "pass": False, "max_displacement_voxels": "far"}],
+            },
+        ],
+        "parameters": {"friction": 0.35, "seed": 0, "nested": {"ignored": 1}},
+    }
+    res = write_manual(
+        samples.nested_cups(), tmp_path / "m", fab_dir=fab, sim_report=sim, image_width=WIDTH
+    )
     html = Path(res["html"]).read_text(encoding="utf-8")
-    for needle in ("Original Prusa MK4", "PLA", "0.2 mm between", "not sliced", "plate 1 · 2.5 g",
-                   "shake-held-x", "NOT steady", "friction 0.35", "29.8 × 29.8 × 19.8 mm printed"):
+    for needle in (
+        "Original Prusa MK4",
+        "PLA",
+        "0.2 mm between",
+        "not sliced",
+        "plate 1 · 2.5 g",
+        "shake-held-x",
+        "NOT steady",
+        "friction 0.35",
+        "29.8 × 29.8 × 19.8 mm printed",
+    ):
         assert needle in html, needle
     assert res["pages"] == pdf_pages(res["pdf"])
 
     (fab / "manifest.json").write_text(json.dumps(_manifest(sliced=True)))
     res = write_manual(samples.nested_cups(), tmp_path / "m2", fab_dir=fab, image_width=WIDTH)
     html = Path(res["html"]).read_text(encoding="utf-8")
-    assert html.count("1h 25m 30s") == 2 and "40.5 g" in html     # plate 1 and the total
-    assert "not sliced" in html                                    # plate 2 has no time
+    assert html.count("1h 25m 30s") == 2 and "40.5 g" in html  # plate 1 and the total
+    assert "not sliced" in html  # plate 2 has no time
 
 
 def test_bad_optional_inputs_are_input_errors(tmp_path):
@@ -246,7 +321,7 @@ def test_bad_optional_inputs_are_input_errors(tmp_path):
 
 def test_blocked_step_is_flagged_not_hidden(tmp_path):
     d = samples.nested_cups().to_dict()
-    d["forms"][0]["disassembly"][1]["direction"] = "-z"      # the block cannot go down through the cup
+    d["forms"][0]["disassembly"][1]["direction"] = "-z"  # the block cannot go down through the cup
     res = write_manual(pz.from_dict(d), tmp_path / "m", image_width=WIDTH)
     assert not res["valid"] and any("blocked" in w for w in res["warnings"])
     html = Path(res["html"]).read_text(encoding="utf-8")
@@ -261,7 +336,7 @@ def test_cli_gif_and_failures_keep_existing_output(cli, tmp_path):
     assert r.returncode == 0, r.stderr
     assert "8 steps" in r.stdout
     gif = Image.open(out / "reconfigure.gif")
-    assert gif.n_frames > 2 * 8            # two removals + two insertions, several frames each
+    assert gif.n_frames > 2 * 8  # two removals + two insertions, several frames each
     frames = []
     for i in (0, gif.n_frames // 2, gif.n_frames - 1):
         gif.seek(i)

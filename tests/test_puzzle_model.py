@@ -1,4 +1,5 @@
 """The puzzle model: exact round trip, atomic saves, one clear error per malformed field."""
+
 import json
 import os
 
@@ -100,12 +101,19 @@ def _mutations():
     def negative_voxel(d):
         d["pieces"][0]["voxels"][0] = [-1, 0, 0]
 
-    return [(labels_short, "forms[0].labels"), (mirrored, "pieces[0].placements[0].rotation"),
-            (not_permutation, "pieces[0].placements[1].rotation"), (unknown_label, "forms[1].labels"),
-            (placements_count, "pieces[1].placements"), (wrong_format, "format"),
-            (wrong_version, "version"), (original_length, "forms[0].original"),
-            (bad_direction, "forms[0].disassembly[0].direction"), (duplicate_id, "pieces[1].id"),
-            (negative_voxel, "pieces[0].voxels")]
+    return [
+        (labels_short, "forms[0].labels"),
+        (mirrored, "pieces[0].placements[0].rotation"),
+        (not_permutation, "pieces[0].placements[1].rotation"),
+        (unknown_label, "forms[1].labels"),
+        (placements_count, "pieces[1].placements"),
+        (wrong_format, "format"),
+        (wrong_version, "version"),
+        (original_length, "forms[0].original"),
+        (bad_direction, "forms[0].disassembly[0].direction"),
+        (duplicate_id, "pieces[1].id"),
+        (negative_voxel, "pieces[0].voxels"),
+    ]
 
 
 @pytest.mark.parametrize("mutate,field", _mutations(), ids=[m.__name__ for m, _ in _mutations()])
@@ -125,7 +133,9 @@ def test_not_json(tmp_path):
         pz.load(path)
 
 
-@pytest.mark.parametrize("content", ["{not json", '{"format": "steady-dissection-puzzle", "version": 7}'])
+@pytest.mark.parametrize(
+    "content", ["{not json", '{"format": "steady-dissection-puzzle", "version": 7}']
+)
 def test_cli_exits_2_with_one_line(tmp_path, cli, content):
     path = tmp_path / "bad.json"
     path.write_text(content)

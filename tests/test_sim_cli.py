@@ -1,4 +1,5 @@
 """`dissect sim`: exit statuses, --json, -o DIR, clear one-line errors."""
+
 import json
 
 from dissect.core import samples
@@ -36,12 +37,14 @@ def test_unsteady_puzzle_exits_1_and_names_the_pieces(cli, tmp_path):
 def test_bad_input_exits_2_with_one_line(cli, tmp_path):
     path = tmp_path / "cups.json"
     save(samples.nested_cups(), path)
-    cases = [(["sim", tmp_path / "missing.json"], "no such file"),
-             (["sim", path, "--tests", "wobble"], "--tests"),
-             (["sim", path, "--friction", "-1"], "friction"),
-             (["sim", path, "--form", "nope"], "form 'nope'"),
-             (["sim", path, "--drops", "0"], "drops"),
-             (["sim", path, "--voxel-size", "0"], "voxel size")]
+    cases = [
+        (["sim", tmp_path / "missing.json"], "no such file"),
+        (["sim", path, "--tests", "wobble"], "--tests"),
+        (["sim", path, "--friction", "-1"], "friction"),
+        (["sim", path, "--form", "nope"], "form 'nope'"),
+        (["sim", path, "--drops", "0"], "drops"),
+        (["sim", path, "--voxel-size", "0"], "voxel size"),
+    ]
     for args, words in cases:
         r = cli(*args, "--quiet")
         assert r.returncode == 2, (args, r.stderr)
@@ -62,8 +65,10 @@ def test_help_states_the_real_defaults():
     """The option table spells its defaults out (sim.model is not imported for
     `dissect --help`); they must be SimParams' own."""
     import re
+
     from dissect.cli.cmd_sim import PARAM_OPTIONS
     from dissect.sim.model import SimParams
+
     p = SimParams()
     for flag, field, _, text in PARAM_OPTIONS:
         stated = float(re.search(r"default ([0-9.]+)", text).group(1))

@@ -4,18 +4,18 @@ Shaking is shortened to 1 s per axis and drops to a few orientations where
 that is enough for the physics; every control is still decided by the engine,
 and each assertion would fail if the fit, the friction or the verdict were wrong.
 """
+
 import numpy as np
 import pytest
 
-from dissect.core import jsonfmt
+from dissect.core import jsonfmt, samples
+from dissect.core.puzzle import from_label_grids
+from dissect.core.verify import verify
 from dissect.sim import scenarios
 from dissect.sim.model import SimParams, build_form
 from dissect.sim.runner import simulate
 from dissect.sim.verdict import relative_motion
 from dissect.sim.world import World
-from dissect.core import samples
-from dissect.core.puzzle import from_label_grids
-from dissect.core.verify import verify
 
 FAST = SimParams(shake_seconds=1.0, settle_s=0.3, drop_settle_s=0.6)
 
@@ -47,7 +47,7 @@ def test_nested_cups_are_steady(cups_report):
         assert names[:6] == [f"shake-{h}-{a}" for h in ("held", "table") for a in "xyz"]
         assert sum(n.startswith("drop-soft") for n in names) == 3
         assert sum(n.startswith("drop-hard") for n in names) == 3
-        assert f["held_piece"] == 3                            # the outer cup, the largest piece
+        assert f["held_piece"] == 3  # the outer cup, the largest piece
         soft = [t for t in f["tests"] if not t["test"].startswith("drop-hard")]
         assert max(t["max_displacement_voxels"] for t in soft) < 0.2
         assert f["fit"]["confined_pads"] > 0
@@ -61,7 +61,9 @@ def test_a_designed_puzzle_is_steady():
     peak; in blanket drop 5 it slides 0.26 voxel at 20 kPa (docs/sim.md), so
     this fails when the blanket is too hard or the fit too weak."""
     from pathlib import Path
+
     from dissect.core.puzzle import load
+
     puz = load(Path(__file__).parent / "data" / "designed_cube5_10mm.json")
     assert all(f["generalized_interlocking"] for f in verify(puz)["forms"])
     rep = simulate(puz, forms=["cubeA_2"], params=FAST.but(drops=5), seed=0)
@@ -72,9 +74,11 @@ def test_a_designed_puzzle_is_steady():
 
 
 def test_controls_are_not_steady():
-    cases = {"slabs": samples.make_puzzle(samples.slabs_grid(3), name="slabs"),
-             "blocks": samples.make_puzzle(samples.blocks_grid(), name="blocks"),
-             "corner": corner_cups()}
+    cases = {
+        "slabs": samples.make_puzzle(samples.slabs_grid(3), name="slabs"),
+        "blocks": samples.make_puzzle(samples.blocks_grid(), name="blocks"),
+        "corner": corner_cups(),
+    }
     fr = verify(cases["corner"])["forms"][0]
     assert not fr["generalized_interlocking"]
     assert ["+x", "+y"] in [v["directions"] for v in fr["gi_violations"]]
@@ -84,12 +88,16 @@ def test_controls_are_not_steady():
         f = rep["forms"][0]
         assert not rep["steady"], name
         held = {t["test"]: t for t in f["tests"]}
-        assert not held["shake-held-x"]["pass"], name              # held by one piece, the rest slides off
+        assert not held["shake-held-x"]["pass"], name  # held by one piece, the rest slides off
         assert not held["drop-soft-1"]["pass"], name
         assert held["shake-held-x"]["moved"] and f["failures"]
     # the slabs merely rest on each other: the fit gives them no pressure
-    assert simulate(cases["slabs"], tests=("shake",), params=FAST.but(shake_seconds=0.2))["forms"][0][
-        "fit"]["confined_pads"] == 0
+    assert (
+        simulate(cases["slabs"], tests=("shake",), params=FAST.but(shake_seconds=0.2))["forms"][0][
+            "fit"
+        ]["confined_pads"]
+        == 0
+    )
 
 
 def test_friction_zero_lets_the_free_pair_slide_out(cups_report):
@@ -139,9 +147,9 @@ def test_fit_holds_a_peg_up_to_mu_times_pressure_times_area():
     model = build_form(puz, 0, SimParams(fit_pressure_kpa=20.0, friction=0.25))
     fit = model.fit_summary()
     assert fit["confined_area_faces"] == 12.0 and fit["pads"] == 9 and fit["confined_pads"] == 8
-    limit = 0.25 * 20.0 * 12 * 10.0 ** 2          # mu * kPa * mm^2 = mN
+    limit = 0.25 * 20.0 * 12 * 10.0**2  # mu * kPa * mm^2 = mN
     peak, end = _peg_pull(model, 0.9 * limit)
-    assert peak < 0.4 and abs(end) < 0.1          # voxels: an elastic stretch, no slip to speak of
+    assert peak < 0.4 and abs(end) < 0.1  # voxels: an elastic stretch, no slip to speak of
     assert _peg_pull(model, 0.5 * limit)[1] < 0.01
     assert _peg_pull(model, 1.1 * limit)[1] > 1.0
 

@@ -1,5 +1,6 @@
 """The checker, on puzzles with known answers (each answer was also checked by
 hand against shared/tools/verify_puzzle.py; see docs/checker.md)."""
+
 import json
 
 import pytest
@@ -14,7 +15,9 @@ def test_nested_cups_valid():
     rep = verify(samples.nested_cups())
     assert rep["valid"], rep["reasons"]
     for fr in rep["forms"]:
-        assert fr["generalized_interlocking"] and fr["sequence_valid"] and fr["greedy_disassemblable"]
+        assert (
+            fr["generalized_interlocking"] and fr["sequence_valid"] and fr["greedy_disassemblable"]
+        )
         assert fr["free_directions"]["1"] == [] and fr["free_directions"]["2"] == []
         assert fr["conventional_interlocking"] == {"interlocking": True, "key": 3}
     assert rep["piece_sizes"] == {"min": 18, "max": 136, "mean": 72.0}
@@ -27,7 +30,10 @@ def test_two_slabs_violate_14_pairs():
     assert len(fr["gi_violations"]) == 14
     bad = {tuple(v["directions"]) for v in fr["gi_violations"]}
     assert ("+z", "-z") not in bad and ("+x", "-x") in bad
-    assert fr["free_directions"] == {"1": ["+x", "-x", "+y", "-y", "-z"], "2": ["+x", "-x", "+y", "-y", "+z"]}
+    assert fr["free_directions"] == {
+        "1": ["+x", "-x", "+y", "-y", "-z"],
+        "2": ["+x", "-x", "+y", "-y", "+z"],
+    }
 
 
 def test_pair_moves_in_two_directions_per_piece_test_misses_it():
@@ -89,11 +95,13 @@ def test_appearance_counts():
     g = samples.nested_cups_grid()
     orig = g > 0
     g2 = g.copy()
-    g2[0, 0, 0] = 0        # a deleted boundary voxel (corner of the outer cup)
-    p = pz.from_label_grids([g2], ["cups"], originals=[orig], disassembly=[samples.NESTED_CUPS_DISASSEMBLY])
+    g2[0, 0, 0] = 0  # a deleted boundary voxel (corner of the outer cup)
+    p = pz.from_label_grids(
+        [g2], ["cups"], originals=[orig], disassembly=[samples.NESTED_CUPS_DISASSEMBLY]
+    )
     fr = verify(p)["forms"][0]
     assert fr["deleted_boundary"] == 1 and fr["deleted_internal"] == 0 and fr["added"] == 0
-    assert fr["boundary_voxels"] == 6 ** 3 - 4 ** 3
+    assert fr["boundary_voxels"] == 6**3 - 4**3
     assert fr["hole_ratio"] == pytest.approx(1 / 152)
 
 
@@ -137,8 +145,13 @@ def test_verify_accepts_full_length_disassembly():
 
 def test_gi_is_invariant_under_rotation():
     for k in range(24):
-        p = samples.make_puzzle(samples.nested_cups_grid(), samples.NESTED_CUPS_DISASSEMBLY, "c",
-                                forms=2, rotation_index=k)
+        p = samples.make_puzzle(
+            samples.nested_cups_grid(),
+            samples.NESTED_CUPS_DISASSEMBLY,
+            "c",
+            forms=2,
+            rotation_index=k,
+        )
         assert verify(p)["valid"], k
     g = samples.pair_moves_in_two_grid()
     for k in (3, 11, 17):

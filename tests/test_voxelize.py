@@ -1,4 +1,5 @@
 """The voxelizer on procedural meshes: membership rule, equal counts, noticeability, bad input."""
+
 import json
 
 import numpy as np
@@ -14,8 +15,12 @@ def meshes(tmp_path):
     box = trimesh.creation.box((1.0, 2.0, 3.0))
     sphere = trimesh.creation.icosphere(subdivisions=4, radius=1.0)
     paths = {}
-    for name, m, ext in (("box", box, "stl"), ("sphere", sphere, "ply"), ("box_off", box, "off"),
-                         ("sphere_obj", sphere, "obj")):
+    for name, m, ext in (
+        ("box", box, "stl"),
+        ("sphere", sphere, "ply"),
+        ("box_off", box, "off"),
+        ("sphere_obj", sphere, "obj"),
+    ):
         p = tmp_path / f"{name}.{ext}"
         m.export(p)
         paths[name] = p
@@ -41,6 +46,7 @@ def test_box_exact(meshes):
 def test_box_interior_noticeability_zero(meshes):
     m = voxelize_one(meshes["box"], resolution=12)
     from dissect.core.grid import interior
+
     inner = interior(m.occupancy)
     assert inner.sum() > 0 and np.all(m.noticeability[inner] == 0)
 
@@ -48,14 +54,14 @@ def test_box_interior_noticeability_zero(meshes):
 def test_sphere_volume_and_noticeability(meshes):
     m = voxelize_one(meshes["sphere"], resolution=16)
     pitch = m.pitch
-    vol = m.voxels * pitch ** 3
+    vol = m.voxels * pitch**3
     assert vol == pytest.approx(trimesh.creation.icosphere(4).volume, rel=0.05)
     # noticeability against a fine (16^3 samples) estimate of the inside fraction
     idx = np.argwhere(m.noticeability > 0)
     inv = np.linalg.inv(m.transform)
     s = 16
     sub = (np.stack(np.meshgrid(*[np.arange(s)] * 3, indexing="ij"), -1).reshape(-1, 3) + 0.5) / s
-    pts = (idx[:, None, :] + sub[None]) .reshape(-1, 3)
+    pts = (idx[:, None, :] + sub[None]).reshape(-1, 3)
     world = pts @ inv[:3, :3].T + inv[:3, 3]
     ref = (np.linalg.norm(world, axis=1) <= 0.999).reshape(len(idx), -1).mean(1)
     err = np.abs(m.noticeability[tuple(idx.T)] - ref)
@@ -73,7 +79,7 @@ def test_pair_counts_match_within_5_percent(meshes):
 
 def test_up_axis(meshes):
     m = voxelize_one(meshes["box"], resolution=6, up="y")  # box is 1 x 2 x 3
-    assert m.occupancy.shape[2] == 4                         # its y side now points up
+    assert m.occupancy.shape[2] == 4  # its y side now points up
     m = voxelize_one(meshes["box"], resolution=6, up="-x")
     assert m.occupancy.shape[2] == 2
     with pytest.raises(InputError, match="not an axis"):
@@ -98,8 +104,9 @@ def test_hole_is_repaired_with_warning(tmp_path):
     assert "filled holes" in m.mesh.repaired
 
 
-@pytest.mark.parametrize("case", ["empty", "garbage", "flat", "open_sheet", "res_low", "res_high",
-                                  "missing", "suffix"])
+@pytest.mark.parametrize(
+    "case", ["empty", "garbage", "flat", "open_sheet", "res_low", "res_high", "missing", "suffix"]
+)
 def test_bad_input_exits_2_and_writes_nothing(tmp_path, cli, meshes, case):
     out = tmp_path / "out"
     res = 8
@@ -111,7 +118,9 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, cli, meshes, case):
         p.write_bytes(b"this is not a mesh at all\x00\x01" * 10)
     elif case == "flat":
         p = tmp_path / "flat.obj"
-        trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]]).export(p)
+        trimesh.Trimesh(
+            [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]]
+        ).export(p)
     elif case == "open_sheet":
         # a hemisphere shell: an open surface whose inside is undefined
         s = trimesh.creation.icosphere(3)

@@ -1,4 +1,5 @@
-"""The `dissect` command: one entry point, one subcommand per stage (the top layer; nothing imports it).
+"""The `dissect` command: one entry point, one subcommand per stage (the top layer; nothing imports
+it).
 
 Each subcommand is a module here, `cmd_<name>`, that defines NAME, HELP,
 `configure(parser)` and `run(args) -> int`, and optionally FLAGS (library
@@ -14,6 +15,7 @@ parser: an option's `dest` is the library parameter it sets.
 Exit statuses: 0 success, 1 the run failed or the result is invalid,
 2 bad input (one line on stderr naming the problem).
 """
+
 import argparse
 import importlib
 import re
@@ -69,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(
         prog="dissect",
         description="Design steady 3D dissection puzzles from two meshes and prepare them "
-                    "for 3D printing (Tang et al., CGF 2019).",
+        "for 3D printing (Tang et al., CGF 2019).",
         formatter_class=HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"dissect {__version__}")
@@ -78,8 +80,12 @@ def build_parser() -> argparse.ArgumentParser:
         mod = _load(path)
         if mod is None:
             continue
-        p = sub.add_parser(mod.NAME, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP),
-                           formatter_class=HelpFormatter)
+        p = sub.add_parser(
+            mod.NAME,
+            help=mod.HELP,
+            description=getattr(mod, "DESCRIPTION", mod.HELP),
+            formatter_class=HelpFormatter,
+        )
         mod.configure(p)
         p.set_defaults(_run=mod.run, _flags=dict(option_names(p), **getattr(mod, "FLAGS", {})))
     return parser
@@ -87,8 +93,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def option_names(parser: argparse.ArgumentParser) -> dict[str, str]:
     """{dest: its longest option string} for every option of `parser`."""
-    return {a.dest: max(a.option_strings, key=len) for a in parser._actions
-            if a.option_strings and a.dest != "help"}
+    return {
+        a.dest: max(a.option_strings, key=len)
+        for a in parser._actions
+        if a.option_strings and a.dest != "help"
+    }
 
 
 def speak_flags(message: str, flags: dict[str, str]) -> str:

@@ -1,23 +1,35 @@
 """`dissect build MESH_A MESH_B --pieces M --printer NAME ... -o DIR`: the whole pipeline."""
+
 NAME = "build"
 HELP = "design, verify, fabricate, simulate and document a puzzle from two meshes"
 DESCRIPTION = (
     "Run design -> verify -> fab -> sim -> manual and write DIR/puzzle.json, DIR/report.json, "
     "DIR/fab/, DIR/sim.json, DIR/manual/. Stops at the first stage that fails with one line "
     "naming the stage and what to change, keeping what earlier stages wrote; ends with a summary "
-    "table. Exit 0 on success, 1 when a stage fails, 2 on bad input.")
+    "table. Exit 0 on success, 1 when a stage fails, 2 on bad input."
+)
 
 
 def configure(p):
     from .cmd_design import add_solver_options
+
     p.add_argument("mesh_a", metavar="MESH_A", help="first model (OBJ, STL, PLY, OFF, GLB)")
     p.add_argument("mesh_b", metavar="MESH_B", help="second model")
     add_solver_options(p)
-    p.add_argument("--printer", required=True, metavar="NAME",
-                   help="printer profile (see `dissect printers`)")
-    p.add_argument("--clearance", dest="clearance_mm", type=float, default=None, metavar="MM",
-                   help="gap between mating faces in mm (default: the printer profile's)")
-    p.add_argument("--gif", action="store_true", help="also animate the reconfiguration in the manual")
+    p.add_argument(
+        "--printer", required=True, metavar="NAME", help="printer profile (see `dissect printers`)"
+    )
+    p.add_argument(
+        "--clearance",
+        dest="clearance_mm",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="gap between mating faces in mm (default: the printer profile's)",
+    )
+    p.add_argument(
+        "--gif", action="store_true", help="also animate the reconfiguration in the manual"
+    )
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
 
 
@@ -34,9 +46,16 @@ def run(args) -> int:
     if not (args.voxel_size_mm > 0):
         raise InputError(f"--voxel-size {args.voxel_size_mm}: must be positive")
     out = check_output_dir(args.output)
-    params = BuildParams(design=params_from_args(args), printer=args.printer, resolution=args.resolution,
-                         up_a=args.up_a, up_b=args.up_b, voxel_size_mm=args.voxel_size_mm,
-                         clearance_mm=args.clearance_mm, gif=args.gif)
+    params = BuildParams(
+        design=params_from_args(args),
+        printer=args.printer,
+        resolution=args.resolution,
+        up_a=args.up_a,
+        up_b=args.up_b,
+        voxel_size_mm=args.voxel_size_mm,
+        clearance_mm=args.clearance_mm,
+        gif=args.gif,
+    )
     try:
         res = build(args.mesh_a, args.mesh_b, params, out, quiet=args.quiet)
     except StageFailure as exc:
@@ -54,8 +73,10 @@ def summary(res) -> str:
     p = res.puzzle
     if p is not None:
         sizes = [pc.size for pc in p.pieces]
-        lines.append(f"pieces          {len(p.pieces)} (voxels per piece {min(sizes)}..{max(sizes)}, "
-                     f"voxel {p.voxel_size_mm:g} mm)")
+        lines.append(
+            f"pieces          {len(p.pieces)} (voxels per piece {min(sizes)}..{max(sizes)}, "
+            f"voxel {p.voxel_size_mm:g} mm)"
+        )
     if res.report and "appearance" in res.report:
         lines.append("form            deleted boundary voxels   steady  shake  blanket  hard floor")
         steady = {f["name"]: f for f in (res.sim or {}).get("forms", [])}
@@ -70,20 +91,30 @@ def summary(res) -> str:
             s = steady.get(a["form"])
             st = "-"
             if s:
-                st = (f"{'yes' if s['steady'] else 'NO':6s}  {passed(s['tests'], 'shake'):5s}  "
-                      f"{passed(s['tests'], 'drop-soft'):7s}  {passed(s['tests'], 'drop-hard')}")
-            lines.append(f"{a['form']:15s} {af['deleted_boundary']:4d} of {af['boundary_voxels']:<5d} "
-                         f"({pct:4.1f} %)      {st}")
+                st = (
+                    f"{'yes' if s['steady'] else 'NO':6s}  {passed(s['tests'], 'shake'):5s}  "
+                    f"{passed(s['tests'], 'drop-soft'):7s}  {passed(s['tests'], 'drop-hard')}"
+                )
+            lines.append(
+                f"{a['form']:15s} {af['deleted_boundary']:4d} of {af['boundary_voxels']:<5d} "
+                f"({pct:4.1f} %)      {st}"
+            )
         if res.sim and not res.sim.get("strict"):
-            lines.append("                (steady = every shake and blanket drop; hard-floor drops are "
-                         "reported; `dissect sim --strict` requires them: docs/sim.md)")
+            lines.append(
+                "                (steady = every shake and blanket drop; hard-floor drops are "
+                "reported; `dissect sim --strict` requires them: docs/sim.md)"
+            )
     if res.manifest:
         plates = res.manifest.get("plates", [])
-        lines.append(f"plates          {len(plates)} for {res.manifest.get('printer_name', res.manifest.get('printer'))}")
+        lines.append(
+            f"plates          {len(plates)} for {res.manifest.get('printer_name', res.manifest.get('printer'))}"
+        )
         for pl in plates:
             t = pl.get("print_time") or "no slicer"
             g = pl.get("filament_g")
-            lines.append(f"  plate {pl['index']}: pieces {pl['pieces']}, print time {t}"
-                         + (f", filament {g:.1f} g" if g is not None else ""))
+            lines.append(
+                f"  plate {pl['index']}: pieces {pl['pieces']}, print time {t}"
+                + (f", filament {g:.1f} g" if g is not None else "")
+            )
     lines.append("seconds         " + "  ".join(f"{k} {v:.1f}" for k, v in res.seconds.items()))
     return "\n".join(lines)

@@ -1,4 +1,5 @@
 """`dissect design MESH_A MESH_B --pieces M ... -o DIR`: the paper's method end to end."""
+
 NAME = "design"
 HELP = "design a steady dissection puzzle from two meshes (Tang et al. 2019)"
 DESCRIPTION = (
@@ -6,22 +7,51 @@ DESCRIPTION = (
     "interlocking. Writes DIR/puzzle.json (checked by `dissect verify`), DIR/report.json "
     "(parameters, seconds per phase, piece sizes, holes before/after post-processing, search "
     "statistics) and DIR/<form>.png, DIR/overview.png. Exit 1 when no puzzle was found in time "
-    "(the deepest partial result goes to DIR/partial/), 2 on bad input.")
+    "(the deepest partial result goes to DIR/partial/), 2 on bad input."
+)
 
 
 def add_solver_options(p, pieces_required=True):
     """Options shared by `design` and `build`."""
-    p.add_argument("--pieces", "-m", type=int, required=pieces_required, metavar="M",
-                   help="number of pieces (>= 2)")
-    p.add_argument("--resolution", "-r", type=int, default=16, metavar="N",
-                   help="voxels along the longest side of the larger model (4..64)")
-    p.add_argument("--up-a", default="z", metavar="AXIS", help="up axis of MESH_A (x, y, z, -x, -y, -z)")
+    p.add_argument(
+        "--pieces",
+        "-m",
+        type=int,
+        required=pieces_required,
+        metavar="M",
+        help="number of pieces (>= 2)",
+    )
+    p.add_argument(
+        "--resolution",
+        "-r",
+        type=int,
+        default=16,
+        metavar="N",
+        help="voxels along the longest side of the larger model (4..64)",
+    )
+    p.add_argument(
+        "--up-a", default="z", metavar="AXIS", help="up axis of MESH_A (x, y, z, -x, -y, -z)"
+    )
     p.add_argument("--up-b", default="z", metavar="AXIS", help="up axis of MESH_B")
-    p.add_argument("--seed", type=int, default=0, help="random seed; the same seed gives the same puzzle")
-    p.add_argument("--time-limit", dest="time_limit_s", type=float, default=600.0, metavar="SEC",
-                   help="seconds for the search before giving up (exit 1)")
-    p.add_argument("--voxel-size", dest="voxel_size_mm", type=float, default=8.0, metavar="MM",
-                   help="voxel edge in mm written to puzzle.json (fab's default size)")
+    p.add_argument(
+        "--seed", type=int, default=0, help="random seed; the same seed gives the same puzzle"
+    )
+    p.add_argument(
+        "--time-limit",
+        dest="time_limit_s",
+        type=float,
+        default=600.0,
+        metavar="SEC",
+        help="seconds for the search before giving up (exit 1)",
+    )
+    p.add_argument(
+        "--voxel-size",
+        dest="voxel_size_mm",
+        type=float,
+        default=8.0,
+        metavar="MM",
+        help="voxel edge in mm written to puzzle.json (fab's default size)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress display")
 
 
@@ -34,13 +64,13 @@ def configure(p):
 
 def params_from_args(args):
     from dissect.solver.design.params import Params
+
     return Params.default(pieces=args.pieces, seed=args.seed, time_limit_s=args.time_limit_s)
 
 
 def run(args) -> int:
     from dissect.core.errors import InputError, RunFailure
     from dissect.core.io import check_output_dir
-
     from dissect.solver.design.run import run_design
 
     if args.time_limit_s <= 0:
@@ -48,19 +78,33 @@ def run(args) -> int:
     if not (args.voxel_size_mm > 0):
         raise InputError(f"--voxel-size {args.voxel_size_mm}: must be positive")
     out = check_output_dir(args.output)
-    res = run_design(args.mesh_a, args.mesh_b, params_from_args(args), resolution=args.resolution,
-                     up_a=args.up_a, up_b=args.up_b, voxel_size_mm=args.voxel_size_mm, out_dir=out,
-                     quiet=args.quiet)
+    res = run_design(
+        args.mesh_a,
+        args.mesh_b,
+        params_from_args(args),
+        resolution=args.resolution,
+        up_a=args.up_a,
+        up_b=args.up_b,
+        voxel_size_mm=args.voxel_size_mm,
+        out_dir=out,
+        quiet=args.quiet,
+    )
     if res.puzzle is None:
-        raise RunFailure(f"no puzzle: {res.failure}; the deepest partial result is in {out}/partial/ "
-                         "(try another --seed, more --pieces, a higher --resolution or a longer --time-limit)")
+        raise RunFailure(
+            f"no puzzle: {res.failure}; the deepest partial result is in {out}/partial/ "
+            "(try another --seed, more --pieces, a higher --resolution or a longer --time-limit)"
+        )
     if not args.quiet:
         s = res.report
-        print(f"designed {len(res.puzzle.pieces)} pieces in {s['seconds']['construction'] + s['seconds']['postprocess']:.1f} s "
-              f"(construction {s['seconds']['construction']:.1f} s, post-processing {s['seconds']['postprocess']:.1f} s)")
+        print(
+            f"designed {len(res.puzzle.pieces)} pieces in {s['seconds']['construction'] + s['seconds']['postprocess']:.1f} s "
+            f"(construction {s['seconds']['construction']:.1f} s, post-processing {s['seconds']['postprocess']:.1f} s)"
+        )
         for f in s["appearance"]:
             a, b = f["before_postprocess"], f["after_postprocess"]
-            print(f"  {f['form']}: deleted boundary voxels {a['deleted_boundary']} -> {b['deleted_boundary']} "
-                  f"of {b['boundary_voxels']} ({100 * b['deleted_boundary'] / max(1, b['boundary_voxels']):.1f} %)")
+            print(
+                f"  {f['form']}: deleted boundary voxels {a['deleted_boundary']} -> {b['deleted_boundary']} "
+                f"of {b['boundary_voxels']} ({100 * b['deleted_boundary'] / max(1, b['boundary_voxels']):.1f} %)"
+            )
         print(f"wrote {out}/puzzle.json")
     return 0

@@ -1,4 +1,5 @@
 """`dissect interlock SHAPE --pieces M [--equal] [--model generalized|recursive] ... -o DIR`."""
+
 NAME = "interlock"
 HELP = "cut one shape into M interlocking pieces (generalized or recursive interlocking)"
 DESCRIPTION = (
@@ -10,28 +11,69 @@ DESCRIPTION = (
     "`dissect verify`), DIR/report.json (method, seconds, search statistics, the checker's "
     "interlocking report) and DIR/<shape>.png, DIR/overview.png. Exit 1 when no puzzle was found "
     "(DIR/partial/ says why; DIR/puzzle.json is not written), 2 on bad input. The same inputs "
-    "and --seed give the same puzzle.json, whatever --time-limit.")
+    "and --seed give the same puzzle.json, whatever --time-limit."
+)
 
 
 def configure(p):
     p.add_argument("shape", metavar="SHAPE", help="mesh file, or cube:N / box:AxBxC (voxels)")
-    p.add_argument("--pieces", "-m", type=int, required=True, metavar="M", help="number of pieces (>= 2)")
-    p.add_argument("--equal", action="store_true",
-                   help="all pieces the same size or within one voxel of each other")
-    p.add_argument("--model", choices=("generalized", "recursive"), default="generalized",
-                   help="interlocking model: generalized (Tang et al. 2019) or recursive (Song et al. 2012)")
-    p.add_argument("--method", choices=("auto", "exact", "tree"), default="auto",
-                   help="search: exact (SAT), tree (the paper's construction tree), or auto "
-                        "(exact for --equal, --model recursive and shapes up to 64 voxels)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0); the same seed gives the same puzzle")
-    p.add_argument("--time-limit", dest="time_limit_s", type=float, default=600.0, metavar="SEC",
-                   help="seconds for the search before giving up (exit 1)")
-    p.add_argument("--resolution", "-r", type=int, default=16, metavar="N",
-                   help="mesh SHAPE only: voxels along the longest side (4..64)")
-    p.add_argument("--up", default="z", metavar="AXIS",
-                   help="mesh SHAPE only: the mesh axis that points up (x, y, z, -x, -y, -z)")
-    p.add_argument("--voxel-size", dest="voxel_size_mm", type=float, default=8.0, metavar="MM",
-                   help="voxel edge in mm written to puzzle.json")
+    p.add_argument(
+        "--pieces", "-m", type=int, required=True, metavar="M", help="number of pieces (>= 2)"
+    )
+    p.add_argument(
+        "--equal",
+        action="store_true",
+        help="all pieces the same size or within one voxel of each other",
+    )
+    p.add_argument(
+        "--model",
+        choices=("generalized", "recursive"),
+        default="generalized",
+        help="interlocking model: generalized (Tang et al. 2019) or recursive (Song et al. 2012)",
+    )
+    p.add_argument(
+        "--method",
+        choices=("auto", "exact", "tree"),
+        default="auto",
+        help="search: exact (SAT), tree (the paper's construction tree), or auto "
+        "(exact for --equal, --model recursive and shapes up to 64 voxels)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="random seed (default 0); the same seed gives the same puzzle",
+    )
+    p.add_argument(
+        "--time-limit",
+        dest="time_limit_s",
+        type=float,
+        default=600.0,
+        metavar="SEC",
+        help="seconds for the search before giving up (exit 1)",
+    )
+    p.add_argument(
+        "--resolution",
+        "-r",
+        type=int,
+        default=16,
+        metavar="N",
+        help="mesh SHAPE only: voxels along the longest side (4..64)",
+    )
+    p.add_argument(
+        "--up",
+        default="z",
+        metavar="AXIS",
+        help="mesh SHAPE only: the mesh axis that points up (x, y, z, -x, -y, -z)",
+    )
+    p.add_argument(
+        "--voxel-size",
+        dest="voxel_size_mm",
+        type=float,
+        default=8.0,
+        metavar="MM",
+        help="voxel edge in mm written to puzzle.json",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
 
@@ -39,25 +81,42 @@ def configure(p):
 def run(args) -> int:
     from dissect.core.errors import InputError, RunFailure
     from dissect.core.io import check_output_dir
-
-    from dissect.solver.interlock.search import Request
     from dissect.solver.interlock.run import run_interlock
+    from dissect.solver.interlock.search import Request
 
     if not args.voxel_size_mm > 0:
         raise InputError(f"--voxel-size {args.voxel_size_mm}: must be positive")
     out = check_output_dir(args.output)
-    req = Request(pieces=args.pieces, equal=args.equal, model=args.model, method=args.method,
-                  seed=args.seed, time_limit_s=args.time_limit_s)
-    res, message = run_interlock(args.shape, req, out, resolution=args.resolution, up=args.up,
-                                 voxel_size_mm=args.voxel_size_mm, quiet=args.quiet)
+    req = Request(
+        pieces=args.pieces,
+        equal=args.equal,
+        model=args.model,
+        method=args.method,
+        seed=args.seed,
+        time_limit_s=args.time_limit_s,
+    )
+    res, message = run_interlock(
+        args.shape,
+        req,
+        out,
+        resolution=args.resolution,
+        up=args.up,
+        voxel_size_mm=args.voxel_size_mm,
+        quiet=args.quiet,
+    )
     if res.labels is None:
         raise RunFailure(f"{message}; see {out}/partial/report.json")
     if not args.quiet:
         sizes = res.report["piece_sizes"]
         v = res.report["verify"]
-        kind = "recursive interlocking (key 1)" if v["recursive_interlocking"]["interlocking"] \
-            and args.model == "recursive" else "generalized interlocking"
-        print(f"cut {res.report['shape']} into {args.pieces} pieces ({min(sizes)}..{max(sizes)} voxels), "
-              f"{kind}, in {res.seconds:.1f} s ({res.method} search)")
+        kind = (
+            "recursive interlocking (key 1)"
+            if v["recursive_interlocking"]["interlocking"] and args.model == "recursive"
+            else "generalized interlocking"
+        )
+        print(
+            f"cut {res.report['shape']} into {args.pieces} pieces ({min(sizes)}..{max(sizes)} voxels), "
+            f"{kind}, in {res.seconds:.1f} s ({res.method} search)"
+        )
         print(f"wrote {out}/puzzle.json")
     return 0

@@ -1,39 +1,75 @@
 """`dissect manual PUZZLE.json [--fab FAB_DIR] [--sim REPORT.json] [--gif] -o DIR`."""
+
 NAME = "manual"
 HELP = "write the assembly manual (PDF + self-contained HTML) for every form of a puzzle"
 DESCRIPTION = (
     "Write DIR/manual.pdf and DIR/manual.html (pictures in DIR/images/, nothing loaded from the network): "
     "a cover with the assembled forms, the parts list, one page per step for building form 1, taking it "
     "apart and building the other forms, and a check page. DIR/manual.json indexes the pages and steps. "
-    "Exit 0 when written (even for a puzzle the checker rejects: the check page says so), 2 on bad input.")
+    "Exit 0 when written (even for a puzzle the checker rejects: the check page says so), 2 on bad input."
+)
 
 
 def configure(p):
-    p.add_argument("puzzle", metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
-    p.add_argument("-o", "--output", metavar="DIR", required=True,
-                   help=("output directory (required; created if missing; the files of an "
-                                    "earlier manual there are replaced, other files are kept)"))
-    p.add_argument("--fab", dest="fab_dir", metavar="FAB_DIR", default=None,
-                   help=("output directory of `dissect fab`: adds printer, material, clearance, "
-                                    "plates, print time and filament to the cover (default: none)"))
-    p.add_argument("--sim", metavar="REPORT.json", default=None,
-                   help=("steadiness report of `dissect sim --json`: adds the shake and drop "
-                                    "tests to the check page (default: none)"))
-    p.add_argument("--gif", action="store_true",
-                   help="also write DIR/reconfigure.gif, an animation of the pieces sliding out of form 1 "
-                        "and into the next form")
-    p.add_argument("--title", default=None,
-                   help=("title on the cover and every footer (default: the puzzle's meta "
-                                    "title or name, else its form names)"))
-    p.add_argument("--image-width", type=int, default=1000, metavar="PX",
-                   help="width of the step pictures in pixels, 300..4000 (height is 0.76 of it)")
+    p.add_argument(
+        "puzzle", metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)"
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        metavar="DIR",
+        required=True,
+        help=(
+            "output directory (required; created if missing; the files of an "
+            "earlier manual there are replaced, other files are kept)"
+        ),
+    )
+    p.add_argument(
+        "--fab",
+        dest="fab_dir",
+        metavar="FAB_DIR",
+        default=None,
+        help=(
+            "output directory of `dissect fab`: adds printer, material, clearance, "
+            "plates, print time and filament to the cover (default: none)"
+        ),
+    )
+    p.add_argument(
+        "--sim",
+        metavar="REPORT.json",
+        default=None,
+        help=(
+            "steadiness report of `dissect sim --json`: adds the shake and drop "
+            "tests to the check page (default: none)"
+        ),
+    )
+    p.add_argument(
+        "--gif",
+        action="store_true",
+        help="also write DIR/reconfigure.gif, an animation of the pieces sliding out of form 1 "
+        "and into the next form",
+    )
+    p.add_argument(
+        "--title",
+        default=None,
+        help=(
+            "title on the cover and every footer (default: the puzzle's meta "
+            "title or name, else its form names)"
+        ),
+    )
+    p.add_argument(
+        "--image-width",
+        type=int,
+        default=1000,
+        metavar="PX",
+        help="width of the step pictures in pixels, 300..4000 (height is 0.76 of it)",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
 
 
 def run(args) -> int:
     from dissect.core.progress import Progress, warn
     from dissect.core.puzzle import load
-
     from dissect.manual.writer import write_manual
 
     puzzle = load(args.puzzle)
@@ -43,14 +79,26 @@ def run(args) -> int:
         bar.total = total
         bar.update(done, note)
 
-    res = write_manual(puzzle, args.output, fab_dir=args.fab_dir, sim_report=args.sim, gif=args.gif, progress=progress,
-                       title=args.title, image_width=args.image_width)
+    res = write_manual(
+        puzzle,
+        args.output,
+        fab_dir=args.fab_dir,
+        sim_report=args.sim,
+        gif=args.gif,
+        progress=progress,
+        title=args.title,
+        image_width=args.image_width,
+    )
     bar.close(f"{res['pages']} pages")
     for w in res["warnings"]:
         warn(w)
     steps = len(res["steps"])
-    print(f"wrote {res['pdf']} ({res['pages']} pages, {steps} steps), {res['html']}"
-          + (f", {res['gif']}" if res["gif"] else ""))
+    print(
+        f"wrote {res['pdf']} ({res['pages']} pages, {steps} steps), {res['html']}"
+        + (f", {res['gif']}" if res["gif"] else "")
+    )
     if not res["valid"]:
-        print("note: the checker finds this puzzle invalid; see the check page (or `dissect verify`)")
+        print(
+            "note: the checker finds this puzzle invalid; see the check page (or `dissect verify`)"
+        )
     return 0

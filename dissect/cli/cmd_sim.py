@@ -1,4 +1,5 @@
 """`dissect sim PUZZLE.json`: does each assembled form hold together when shaken or dropped?"""
+
 NAME = "sim"
 HELP = "physics check (pybullet): shake and drop each assembled form, report the pieces that move"
 DESCRIPTION = (
@@ -6,54 +7,108 @@ DESCRIPTION = (
     "hand (held by its largest piece) and on a table along x, y and z, and dropped onto a blanket "
     "and onto a hard floor. A form is steady when every piece stays within the tolerance of its "
     "assembled place after every shake and blanket drop (add --strict to require the hard-floor "
-    "drops too). Exit 0 when every tested form is steady, 1 when one is not, 2 on bad input.")
+    "drops too). Exit 0 when every tested form is steady, 1 when one is not, 2 on bad input."
+)
 
 
 # Options that set a SimParams field: (flag, field, metavar, help with unit and default).
 # The defaults are written out because this module may not import sim.model at
 # import time (`dissect --help` stays fast); tests/test_sim_cli.py checks them.
 PARAM_OPTIONS = [
-    ("--fit-pressure", "fit_pressure_kpa", "KPA",
-     "snug-fit contact pressure on faces a piece is confined between, kPa "
-     "(default 30; 0 = loose fit, friction only from weight and inertia)"),
+    (
+        "--fit-pressure",
+        "fit_pressure_kpa",
+        "KPA",
+        "snug-fit contact pressure on faces a piece is confined between, kPa "
+        "(default 30; 0 = loose fit, friction only from weight and inertia)",
+    ),
     ("--shake-hz", "shake_hz", "HZ", "shake frequency, Hz (default 5)"),
     ("--shake-amplitude", "shake_amplitude_mm", "MM", "shake amplitude, mm (default 10: +-1 cm)"),
     ("--shake-seconds", "shake_seconds", "S", "shaking time per axis, seconds (default 2)"),
     ("--density", "density_g_cm3", "G_CM3", "material density, g/cm3 (default 1.24, PLA)"),
-    ("--tolerance", "tol_voxels", "VOXELS",
-     "largest allowed displacement of a piece, in voxels (default 0.25)"),
-    ("--tolerance-deg", "tol_degrees", "DEG", "largest allowed rotation of a piece, degrees (default 5)"),
+    (
+        "--tolerance",
+        "tol_voxels",
+        "VOXELS",
+        "largest allowed displacement of a piece, in voxels (default 0.25)",
+    ),
+    (
+        "--tolerance-deg",
+        "tol_degrees",
+        "DEG",
+        "largest allowed rotation of a piece, degrees (default 5)",
+    ),
     ("--time-step", "time_step_s", "S", "engine time step, seconds (default 0.001)"),
 ]
 
 
 def configure(p):
-    p.add_argument("puzzle", metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
-    p.add_argument("--form", default="all", metavar="NAME|all",
-                   help="form to test (several: comma-separated), or all")
-    p.add_argument("--tests", default="shake,drop", metavar="LIST",
-                   help="comma-separated test families: shake (held + on a table, x y z), "
-                        "drop (onto a blanket and a hard floor)")
-    p.add_argument("--friction", type=float, default=None, metavar="MU",
-                   help="PLA-on-PLA friction coefficient (default 0.25, the middle of the 0.12-0.38 "
-                        "measured for FDM prints; docs/sim.md)")
-    p.add_argument("--drop-height", type=float, default=0.8, metavar="M", help="drop height, metres")
-    p.add_argument("--drops", type=int, default=8, metavar="N",
-                   help="drop orientations (each dropped onto both floors)")
-    p.add_argument("--voxel-size", dest="voxel_size_mm", type=float, default=None, metavar="MM",
-                   help="voxel edge in mm (default: the puzzle's voxel_size_mm)")
+    p.add_argument(
+        "puzzle", metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)"
+    )
+    p.add_argument(
+        "--form",
+        default="all",
+        metavar="NAME|all",
+        help="form to test (several: comma-separated), or all",
+    )
+    p.add_argument(
+        "--tests",
+        default="shake,drop",
+        metavar="LIST",
+        help="comma-separated test families: shake (held + on a table, x y z), "
+        "drop (onto a blanket and a hard floor)",
+    )
+    p.add_argument(
+        "--friction",
+        type=float,
+        default=None,
+        metavar="MU",
+        help="PLA-on-PLA friction coefficient (default 0.25, the middle of the 0.12-0.38 "
+        "measured for FDM prints; docs/sim.md)",
+    )
+    p.add_argument(
+        "--drop-height", type=float, default=0.8, metavar="M", help="drop height, metres"
+    )
+    p.add_argument(
+        "--drops",
+        type=int,
+        default=8,
+        metavar="N",
+        help="drop orientations (each dropped onto both floors)",
+    )
+    p.add_argument(
+        "--voxel-size",
+        dest="voxel_size_mm",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="voxel edge in mm (default: the puzzle's voxel_size_mm)",
+    )
     for flag, _, metavar, text in PARAM_OPTIONS:
         p.add_argument(flag, type=float, default=None, metavar=metavar, help=text)
     p.add_argument("--strict", action="store_true", help="hard-floor drops count toward steady")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed for the drop orientations (default 0)")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        metavar="S",
+        help="seed for the drop orientations (default 0)",
+    )
     p.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
-    p.add_argument("-o", "--out", metavar="DIR", default=None,
-                   help="write DIR/sim.json and pictures of the worst test (worst.gif, worst_final.png)")
+    p.add_argument(
+        "-o",
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="write DIR/sim.json and pictures of the worst test (worst.gif, worst_final.png)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
 def _params(args):
     from dissect.sim.model import SimParams
+
     kw = {"drop_height_m": float(args.drop_height), "drops": int(args.drops)}
     if args.friction is not None:
         kw["friction"] = float(args.friction)
@@ -72,14 +127,18 @@ def summary_lines(rep: dict) -> list[str]:
         hard = f["hard_floor_steady"]
         verdict = "steady" if f["steady"] else "NOT steady"
         tail = "" if hard is None else f"; hard floor: {'steady' if hard else 'pieces move'}"
-        lines.append(f"form {f['name']}: {verdict} ({n} tests, worst {worst['max_displacement_voxels']:.2f} "
-                     f"voxel in {worst['test']}{tail})")
+        lines.append(
+            f"form {f['name']}: {verdict} ({n} tests, worst {worst['max_displacement_voxels']:.2f} "
+            f"voxel in {worst['test']}{tail})"
+        )
         for line in f["failures"]:
             lines.append(f"  {line}")
     p = rep["parameters"]
-    lines.append(f"friction {p['friction']}, fit pressure {p['fit_pressure_kpa']} kPa, "
-                 f"tolerance {p['tolerance_voxels']} voxel / {p['tolerance_deg']} deg, seed {p['seed']}"
-                 + ("; strict" if rep["strict"] else ""))
+    lines.append(
+        f"friction {p['friction']}, fit pressure {p['fit_pressure_kpa']} kPa, "
+        f"tolerance {p['tolerance_voxels']} voxel / {p['tolerance_deg']} deg, seed {p['seed']}"
+        + ("; strict" if rep["strict"] else "")
+    )
     return lines
 
 
@@ -88,7 +147,6 @@ def run(args) -> int:
     from dissect.core.io import check_output_dir, staged_output
     from dissect.core.progress import Progress
     from dissect.core.puzzle import load
-
     from dissect.sim.runner import simulate
 
     puzzle = load(args.puzzle)
@@ -102,8 +160,15 @@ def run(args) -> int:
         bar.total = total
         bar.update(done, note)
 
-    kw = dict(params=params, forms=forms, tests=tests, voxel_size_mm=args.voxel_size_mm, seed=args.seed,
-              progress=progress, strict=args.strict)
+    kw = dict(
+        params=params,
+        forms=forms,
+        tests=tests,
+        voxel_size_mm=args.voxel_size_mm,
+        seed=args.seed,
+        progress=progress,
+        strict=args.strict,
+    )
     if out is not None:
         with staged_output(out) as tmp:
             rep = simulate(puzzle, out_dir=tmp, **kw)
@@ -116,5 +181,8 @@ def run(args) -> int:
         for line in summary_lines(rep):
             print(line)
         if out is not None:
-            print(f"wrote {out / 'sim.json'}" + (f" and {out / rep['pictures']['gif']}" if "pictures" in rep else ""))
+            print(
+                f"wrote {out / 'sim.json'}"
+                + (f" and {out / rep['pictures']['gif']}" if "pictures" in rep else "")
+            )
     return 0 if rep["steady"] else 1

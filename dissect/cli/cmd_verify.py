@@ -1,15 +1,25 @@
 """`dissect verify PUZZLE.json [--json]`: check a puzzle against the format's rules."""
+
 NAME = "verify"
 HELP = "check a puzzle.json: dissection, solid pieces, generalized interlocking, disassembly"
-DESCRIPTION = (HELP + ". Exit 0 if valid, 1 if invalid (the first reasons are printed), "
-               "2 if the file is unreadable or malformed.")
+DESCRIPTION = (
+    HELP + ". Exit 0 if valid, 1 if invalid (the first reasons are printed), "
+    "2 if the file is unreadable or malformed."
+)
 
 
 def configure(p):
-    p.add_argument("puzzle", metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
+    p.add_argument(
+        "puzzle", metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)"
+    )
     p.add_argument("--json", action="store_true", help="print the full report as JSON on stdout")
-    p.add_argument("--max-reasons", type=int, default=10, metavar="N",
-                   help="how many reasons to print for an invalid puzzle")
+    p.add_argument(
+        "--max-reasons",
+        type=int,
+        default=10,
+        metavar="N",
+        help="how many reasons to print for an invalid puzzle",
+    )
 
 
 def run(args) -> int:

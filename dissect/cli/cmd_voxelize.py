@@ -1,4 +1,5 @@
 """`dissect voxelize MESH_A [MESH_B] --resolution N [--up AXIS] [--json] -o DIR`."""
+
 NAME = "voxelize"
 HELP = "voxelize one or two meshes into solid voxel models (two: equal volume, one pitch)"
 DESCRIPTION = (
@@ -6,7 +7,8 @@ DESCRIPTION = (
     "model when its centre is inside the mesh (generalized winding number > 0.5). With two meshes "
     "both are scaled to the same volume and voxelized at one pitch so the larger grid has about "
     "--resolution voxels along its longest side; their voxel counts are matched within 5%%. "
-    "Writes DIR/voxelization.json, DIR/<form>.npz (occupancy, noticeability) and DIR/<form>.png.")
+    "Writes DIR/voxelization.json, DIR/<form>.npz (occupancy, noticeability) and DIR/<form>.png."
+)
 
 
 # the pair's up axes are set by the one --up option, given once or twice
@@ -15,13 +17,27 @@ FLAGS = {"up_a": "--up", "up_b": "--up"}
 
 def configure(p):
     p.add_argument("meshes", nargs="+", metavar="MESH", help="one or two mesh files")
-    p.add_argument("--resolution", "-r", type=int, default=16, metavar="N",
-                   help="voxels along the longest side of the larger grid (4..64)")
-    p.add_argument("--up", action="append", metavar="AXIS", default=None,
-                   help="the mesh axis that points up (x, y, z, -x, -y, -z); it becomes +z. "
-                        "Give once for both meshes or once per mesh. Default: z")
-    p.add_argument("--json", action="store_true",
-                   help='print {"pitch", "forms": [{"name", "dims", "voxels", "boundary_voxels"}]}')
+    p.add_argument(
+        "--resolution",
+        "-r",
+        type=int,
+        default=16,
+        metavar="N",
+        help="voxels along the longest side of the larger grid (4..64)",
+    )
+    p.add_argument(
+        "--up",
+        action="append",
+        metavar="AXIS",
+        default=None,
+        help="the mesh axis that points up (x, y, z, -x, -y, -z); it becomes +z. "
+        "Give once for both meshes or once per mesh. Default: z",
+    )
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help='print {"pitch", "forms": [{"name", "dims", "voxels", "boundary_voxels"}]}',
+    )
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
 
 
@@ -49,8 +65,14 @@ def run(args) -> int:
         models = [voxelize_one(args.meshes[0], args.resolution, ups[0])]
         params = {"resolution": args.resolution, "pitch": models[0].pitch}
     else:
-        a, b, params = voxelize_pair(args.meshes[0], args.meshes[1], args.resolution, up_a=ups[0], up_b=ups[1],
-                                     names=tuple(form_names(*args.meshes)))
+        a, b, params = voxelize_pair(
+            args.meshes[0],
+            args.meshes[1],
+            args.resolution,
+            up_a=ups[0],
+            up_b=ups[1],
+            names=tuple(form_names(*args.meshes)),
+        )
         models = [a, b]
     for m in models:
         for w in m.mesh.warnings:
@@ -58,25 +80,46 @@ def run(args) -> int:
     summary = {"pitch": float(params["pitch"]), "forms": []}
     with staged_output(out) as tmp:
         for m in models:
-            np.savez_compressed(tmp / f"{m.name}.npz", occupancy=m.occupancy.astype(np.uint8),
-                                noticeability=m.noticeability)
+            np.savez_compressed(
+                tmp / f"{m.name}.npz",
+                occupancy=m.occupancy.astype(np.uint8),
+                noticeability=m.noticeability,
+            )
             render_occupancy(m.occupancy).save(tmp / f"{m.name}.png")
-            summary["forms"].append({"name": m.name, "dims": list(m.occupancy.shape),
-                                     "voxels": m.voxels, "boundary_voxels": m.boundary_voxels})
+            summary["forms"].append(
+                {
+                    "name": m.name,
+                    "dims": list(m.occupancy.shape),
+                    "voxels": m.voxels,
+                    "boundary_voxels": m.boundary_voxels,
+                }
+            )
         detail = dict(summary)
         detail["parameters"] = params
-        detail["forms"] = [dict(f, mesh=m.mesh.path, triangles=m.mesh.triangles,
-                                watertight=m.mesh.watertight_as_loaded, repaired=m.mesh.repaired,
-                                warnings=m.mesh.warnings, source=m.source(),
-                                files={"grid": f"{m.name}.npz", "preview": f"{m.name}.png"})
-                           for f, m in zip(summary["forms"], models)]
+        detail["forms"] = [
+            dict(
+                f,
+                mesh=m.mesh.path,
+                triangles=m.mesh.triangles,
+                watertight=m.mesh.watertight_as_loaded,
+                repaired=m.mesh.repaired,
+                warnings=m.mesh.warnings,
+                source=m.source(),
+                files={"grid": f"{m.name}.npz", "preview": f"{m.name}.png"},
+            )
+            for f, m in zip(summary["forms"], models)
+        ]
         write_json_atomic(tmp / "voxelization.json", detail)
     if args.json:
         print(json.dumps(summary))
     else:
         for f in summary["forms"]:
-            print(f"{f['name']}: {f['dims'][0]}x{f['dims'][1]}x{f['dims'][2]} grid, {f['voxels']} voxels "
-                  f"({f['boundary_voxels']} on the boundary)")
-        print(f"pitch {summary['pitch']:.6g} (mesh units of {models[0].name}); wrote {out}/",
-              file=sys.stdout)
+            print(
+                f"{f['name']}: {f['dims'][0]}x{f['dims'][1]}x{f['dims'][2]} grid, {f['voxels']} voxels "
+                f"({f['boundary_voxels']} on the boundary)"
+            )
+        print(
+            f"pitch {summary['pitch']:.6g} (mesh units of {models[0].name}); wrote {out}/",
+            file=sys.stdout,
+        )
     return 0

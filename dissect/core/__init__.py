@@ -1,1 +1,3 @@
-"""The shared core every layer builds on: errors, atomic output, progress, deterministic JSON, the puzzle model, voxel grids, blocking graphs and the checker."""
+"""The shared core every layer builds on: errors, atomic output, progress, deterministic JSON, the
+puzzle model, voxel grids, blocking graphs and the checker.
+"""

@@ -11,6 +11,7 @@ union G_d1 | G_d2 is strongly connected (a closed proper subset of that union
 would move along both d1 and d2). Graphs are dense boolean matrices indexed by
 piece id (row/column 0 unused): puzzles have tens of pieces.
 """
+
 from itertools import combinations
 
 import numpy as np
@@ -36,8 +37,8 @@ def blocking_graphs(labels: np.ndarray, n: int | None = None) -> np.ndarray:
         b = labels[tuple(hi)].ravel()
         m = (a > 0) & (b > 0) & (a != b)
         a, b = a[m], b[m]
-        G[2 * ax, a, b] = True       # a's +axis neighbour is b
-        G[2 * ax + 1, b, a] = True   # b's -axis neighbour is a
+        G[2 * ax, a, b] = True  # a's +axis neighbour is b
+        G[2 * ax + 1, b, a] = True  # b's -axis neighbour is a
     return G
 
 
@@ -78,8 +79,13 @@ def gi_violations(G: np.ndarray, nodes: list[int]) -> list[dict]:
         adj = G[d1] | G[d2]
         if not is_strongly_connected(adj, nodes):
             sinks = sink_components(adj, nodes)
-            out.append({"directions": [DIR_NAMES[d1], DIR_NAMES[d2]],
-                        "free_subset": sinks[0], "free_subsets": sinks})
+            out.append(
+                {
+                    "directions": [DIR_NAMES[d1], DIR_NAMES[d2]],
+                    "free_subset": sinks[0],
+                    "free_subsets": sinks,
+                }
+            )
     return out
 
 

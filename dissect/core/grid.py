@@ -4,13 +4,16 @@ Conventions (shared/puzzle-format.md): a grid has shape (nx, ny, nz); voxel
 (x, y, z) is the unit cube [x, x+1] x [y, y+1] x [z, z+1] in voxel units;
 +z is up. Direction index i in 0..5 is DIR_NAMES[i]; the opposite of i is i ^ 1.
 """
+
 import itertools
 
 import numpy as np
 from scipy import ndimage
 
 DIR_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
-DIR_VECTORS = np.array([(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)], dtype=np.int64)
+DIR_VECTORS = np.array(
+    [(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)], dtype=np.int64
+)
 DIR_INDEX = {n: i for i, n in enumerate(DIR_NAMES)}
 FACE6 = ndimage.generate_binary_structure(3, 1)  # face-connectivity structuring element
 
@@ -42,8 +45,12 @@ def _proper_rotations() -> np.ndarray:
 
 ROTATIONS = _proper_rotations()  # (24, 3, 3); ROTATIONS[0] is the identity
 # ROT_DIR[r, d]: index of the direction ROTATIONS[r] @ DIR_VECTORS[d]
-ROT_DIR = np.array([[int(np.flatnonzero((DIR_VECTORS == R @ v).all(1))[0]) for v in DIR_VECTORS]
-                    for R in ROTATIONS])
+ROT_DIR = np.array(
+    [
+        [int(np.flatnonzero((DIR_VECTORS == R @ v).all(1))[0]) for v in DIR_VECTORS]
+        for R in ROTATIONS
+    ]
+)
 
 
 def is_proper_axis_rotation(m) -> bool:
@@ -54,7 +61,9 @@ def is_proper_axis_rotation(m) -> bool:
     if not np.all(np.isin(m, (-1, 0, 1))):
         return False
     a = np.abs(m)
-    return bool(np.all(a.sum(0) == 1) and np.all(a.sum(1) == 1) and round(float(np.linalg.det(m))) == 1)
+    return bool(
+        np.all(a.sum(0) == 1) and np.all(a.sum(1) == 1) and round(float(np.linalg.det(m))) == 1
+    )
 
 
 def rotate_direction(rot: np.ndarray, d: int) -> int:

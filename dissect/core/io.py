@@ -7,14 +7,15 @@ write a directory of outputs stage them all in a sibling temporary directory
 (`staged_output`) and move them into the destination only when the whole run
 succeeded.
 """
+
 import contextlib
 import os
 import shutil
 import tempfile
 from pathlib import Path
 
-from .errors import InputError
 from . import jsonfmt
+from .errors import InputError
 
 
 def write_bytes_atomic(path, data: bytes) -> None:

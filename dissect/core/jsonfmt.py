@@ -5,6 +5,7 @@ coordinates, matrices rows) stay on one line so that a 30^3 grid is one line,
 not 27,000. The output depends only on the data, so identical inputs give
 byte-identical files (a requirement of `--seed`).
 """
+
 import json
 import math
 

@@ -3,13 +3,20 @@
 On a terminal it redraws one line; elsewhere (logs, CI) it prints a line at
 most every few seconds so logs stay short. `quiet=True` silences it.
 """
+
 import sys
 import time
 
 
 class Progress:
-    def __init__(self, label: str, total: int | None = None, quiet: bool = False,
-                 stream=None, min_interval: float = 0.1):
+    def __init__(
+        self,
+        label: str,
+        total: int | None = None,
+        quiet: bool = False,
+        stream=None,
+        min_interval: float = 0.1,
+    ):
         self.label = label
         self.total = total
         self.quiet = quiet

@@ -8,6 +8,7 @@ are kept in `extra` and written back, since the format allows optional keys.
 Units: voxel coordinates are integers in voxel units; `voxel_size_mm` is the
 edge of one voxel in millimetres. +z is up in every form.
 """
+
 from __future__ import annotations
 
 import json
@@ -17,9 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .io import write_json_atomic
-
 from .grid import DIR_NAMES, is_proper_axis_rotation
+from .io import write_json_atomic
 
 FORMAT = "steady-dissection-puzzle"
 VERSION = 1
@@ -32,8 +32,9 @@ class PuzzleFormatError(InputError):
 @dataclass
 class Placement:
     """Piece -> form: the piece occupies R @ v + t for each local voxel v."""
-    rotation: np.ndarray      # (3, 3) int, a proper axis rotation
-    translation: np.ndarray   # (3,) int, voxel units
+
+    rotation: np.ndarray  # (3, 3) int, a proper axis rotation
+    translation: np.ndarray  # (3,) int, voxel units
 
     def apply(self, voxels: np.ndarray) -> np.ndarray:
         return np.asarray(voxels, dtype=np.int64) @ self.rotation.T + self.translation
@@ -45,8 +46,8 @@ class Placement:
 @dataclass
 class Piece:
     id: int
-    voxels: np.ndarray                 # (n, 3) int, local coordinates, all >= 0
-    placements: list[Placement]        # one per form, in the order of Puzzle.forms
+    voxels: np.ndarray  # (n, 3) int, local coordinates, all >= 0
+    placements: list[Placement]  # one per form, in the order of Puzzle.forms
     extra: dict = field(default_factory=dict)
 
     @property
@@ -58,8 +59,11 @@ class Piece:
         return self.placements[k].apply(self.voxels)
 
     def to_dict(self):
-        d = {"id": int(self.id), "voxels": self.voxels.tolist(),
-             "placements": [p.to_dict() for p in self.placements]}
+        d = {
+            "id": int(self.id),
+            "voxels": self.voxels.tolist(),
+            "placements": [p.to_dict() for p in self.placements],
+        }
         d.update(self.extra)
         return d
 
@@ -67,8 +71,9 @@ class Piece:
 @dataclass
 class Step:
     """One disassembly step: `piece` translates to infinity along `direction`."""
+
     piece: int
-    direction: str   # one of +x -x +y -y +z -z
+    direction: str  # one of +x -x +y -y +z -z
 
     def to_dict(self):
         return {"piece": int(self.piece), "direction": self.direction}
@@ -77,7 +82,7 @@ class Step:
 @dataclass
 class Form:
     name: str
-    labels: np.ndarray                 # (nx, ny, nz) int32, piece id per voxel, 0 empty
+    labels: np.ndarray  # (nx, ny, nz) int32, piece id per voxel, 0 empty
     original: np.ndarray | None = None  # (nx, ny, nz) bool, the voxelized input
     disassembly: list[Step] = field(default_factory=list)
     source: dict = field(default_factory=dict)
@@ -88,8 +93,7 @@ class Form:
         return tuple(int(v) for v in self.labels.shape)
 
     def to_dict(self):
-        d = {"name": self.name, "dims": list(self.dims),
-             "labels": self.labels.ravel().tolist()}
+        d = {"name": self.name, "dims": list(self.dims), "labels": self.labels.ravel().tolist()}
         if self.original is not None:
             d["original"] = self.original.astype(np.int64).ravel().tolist()
         d["disassembly"] = [s.to_dict() for s in self.disassembly]
@@ -123,15 +127,20 @@ class Puzzle:
         raise KeyError(name)
 
     def to_dict(self):
-        d = {"format": FORMAT, "version": VERSION, "voxel_size_mm": float(self.voxel_size_mm),
-             "pieces": [p.to_dict() for p in self.pieces],
-             "forms": [f.to_dict() for f in self.forms],
-             "meta": self.meta}
+        d = {
+            "format": FORMAT,
+            "version": VERSION,
+            "voxel_size_mm": float(self.voxel_size_mm),
+            "pieces": [p.to_dict() for p in self.pieces],
+            "forms": [f.to_dict() for f in self.forms],
+            "meta": self.meta,
+        }
         d.update(self.extra)
         return d
 
 
 # ----------------------------------------------------------------- validation
+
 
 def _fail(where: str, what: str):
     raise PuzzleFormatError(f"{where}: {what}")
@@ -164,12 +173,19 @@ def _int_list(v, where: str, n: int | None = None, min_value: int | None = None)
 
 def _placement(obj, where: str) -> Placement:
     rot = _req(obj, "rotation", where)
-    if not (isinstance(rot, list) and len(rot) == 3 and all(isinstance(r, list) and len(r) == 3 for r in rot)):
+    if not (
+        isinstance(rot, list)
+        and len(rot) == 3
+        and all(isinstance(r, list) and len(r) == 3 for r in rot)
+    ):
         _fail(f"{where}.rotation", "must be a 3x3 matrix")
     R = np.array([_int_list(r, f"{where}.rotation") for r in rot], dtype=np.int64)
     if not is_proper_axis_rotation(R):
-        _fail(f"{where}.rotation", f"{R.tolist()} is not a proper axis rotation "
-              "(a signed permutation matrix with determinant +1; pieces cannot be mirrored)")
+        _fail(
+            f"{where}.rotation",
+            f"{R.tolist()} is not a proper axis rotation "
+            "(a signed permutation matrix with determinant +1; pieces cannot be mirrored)",
+        )
     t = _int_list(_req(obj, "translation", where), f"{where}.translation", n=3)
     return Placement(R, t)
 
@@ -240,7 +256,9 @@ def from_dict(data) -> Puzzle:
         labels = _int_list(_req(f, "labels", where), f"{where}.labels", n=ncell, min_value=0)
         unknown = sorted(set(np.unique(labels).tolist()) - seen - {0})
         if unknown:
-            _fail(f"{where}.labels", f"label {unknown[0]} names no piece (piece ids: {sorted(seen)})")
+            _fail(
+                f"{where}.labels", f"label {unknown[0]} names no piece (piece ids: {sorted(seen)})"
+            )
         original = None
         if "original" in f:
             o = _int_list(f["original"], f"{where}.original", n=ncell, min_value=0)
@@ -263,15 +281,23 @@ def from_dict(data) -> Puzzle:
         source = f.get("source", {})
         if not isinstance(source, dict):
             _fail(f"{where}.source", "must be an object")
-        extra = {kk: v for kk, v in f.items()
-                 if kk not in ("name", "dims", "labels", "original", "disassembly", "source")}
-        forms.append(Form(name, labels.astype(np.int32).reshape(tuple(dims)), original, steps, source, extra))
+        extra = {
+            kk: v
+            for kk, v in f.items()
+            if kk not in ("name", "dims", "labels", "original", "disassembly", "source")
+        }
+        forms.append(
+            Form(name, labels.astype(np.int32).reshape(tuple(dims)), original, steps, source, extra)
+        )
 
     meta = data.get("meta", {})
     if not isinstance(meta, dict):
         _fail("meta", "must be an object")
-    extra = {k: v for k, v in data.items()
-             if k not in ("format", "version", "voxel_size_mm", "pieces", "forms", "meta")}
+    extra = {
+        k: v
+        for k, v in data.items()
+        if k not in ("format", "version", "voxel_size_mm", "pieces", "forms", "meta")
+    }
     return Puzzle(float(vs), pieces, forms, meta, extra)
 
 
@@ -279,7 +305,9 @@ def loads(text: str, name: str = "puzzle") -> Puzzle:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise PuzzleFormatError(f"{name} is not JSON ({exc.msg} at line {exc.lineno} column {exc.colno})")
+        raise PuzzleFormatError(
+            f"{name} is not JSON ({exc.msg} at line {exc.lineno} column {exc.colno})"
+        )
     return from_dict(data)
 
 
@@ -308,6 +336,7 @@ def load(path) -> Puzzle:
 
 def dumps(puzzle: Puzzle) -> str:
     from . import jsonfmt
+
     return jsonfmt.dumps(puzzle.to_dict())
 
 
@@ -318,10 +347,15 @@ def save(puzzle: Puzzle, path) -> None:
 
 # ------------------------------------------------------------- constructors
 
-def from_label_grids(grids: list[np.ndarray], names: list[str], voxel_size_mm: float = 6.0,
-                     originals: list[np.ndarray] | None = None,
-                     disassembly: list[list[tuple[int, str]]] | None = None,
-                     meta: dict | None = None) -> Puzzle:
+
+def from_label_grids(
+    grids: list[np.ndarray],
+    names: list[str],
+    voxel_size_mm: float = 6.0,
+    originals: list[np.ndarray] | None = None,
+    disassembly: list[list[tuple[int, str]]] | None = None,
+    meta: dict | None = None,
+) -> Puzzle:
     """Build a puzzle from labelled grids (one per form) whose pieces are
     congruent by a proper axis rotation + translation in every form.
 
@@ -329,6 +363,7 @@ def from_label_grids(grids: list[np.ndarray], names: list[str], voxel_size_mm: f
     the placement in form k is found by trying the 24 rotations. Raises
     ValueError if a piece is not congruent across the forms."""
     from .grid import ROTATIONS
+
     ids = sorted(set(np.unique(grids[0]).tolist()) - {0})
     pieces = []
     for pid in ids:

@@ -4,6 +4,7 @@ Every builder returns a `Puzzle` (see solver.puzzle). Forms after the first
 are the same assembly under a proper rotation, so placements with non-trivial
 rotations are exercised without needing the solver.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,8 +19,8 @@ def nested_cups_grid() -> np.ndarray:
     the block down. {1, 2} slides out along +x only; 1 alone is immobile.
     Disassembly: 3 along -x, then 1 along +z."""
     g = np.full((6, 6, 6), 3, dtype=np.int32)
-    g[1:6, 1:5, 1:5] = 2          # inner cup fills the outer cup's cavity
-    g[2:5, 2:4, 2:5] = 1          # block in the inner cup's cavity (open at z = 4)
+    g[1:6, 1:5, 1:5] = 2  # inner cup fills the outer cup's cavity
+    g[2:5, 2:4, 2:5] = 1  # block in the inner cup's cavity (open at z = 4)
     return g
 
 
@@ -46,7 +47,7 @@ def blocks_grid(size: int = 4) -> np.ndarray:
     h = size // 2
     g = np.zeros((size, size, size), dtype=np.int32)
     for i, (x, y, z) in enumerate(np.ndindex(2, 2, 2)):
-        g[x * h:(x + 1) * h, y * h:(y + 1) * h, z * h:(z + 1) * h] = i + 1
+        g[x * h : (x + 1) * h, y * h : (y + 1) * h, z * h : (z + 1) * h] = i + 1
     return g
 
 
@@ -56,9 +57,14 @@ def pair_moves_in_two_grid() -> np.ndarray:
     (1: none, 2: +y, 3: -z, 4: +z) yet the pair {2, 3} moves along both +y
     and -z (and {1, 4} along -y and +z). A per-piece test calls it steady;
     the exact test does not."""
-    return np.array([[[1, 1, 1], [3, 4, 4], [3, 2, 4]],
-                     [[3, 1, 4], [3, 4, 4], [2, 2, 4]],
-                     [[2, 1, 4], [2, 1, 4], [2, 1, 1]]], dtype=np.int32)
+    return np.array(
+        [
+            [[1, 1, 1], [3, 4, 4], [3, 2, 4]],
+            [[3, 1, 4], [3, 4, 4], [2, 2, 4]],
+            [[2, 1, 4], [2, 1, 4], [2, 1, 1]],
+        ],
+        dtype=np.int32,
+    )
 
 
 def rotate_grid(g: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -79,24 +85,36 @@ def rotate_direction_name(R: np.ndarray, name: str) -> str:
     return DIR_NAMES[int(np.flatnonzero((DIR_VECTORS == v).all(1))[0])]
 
 
-def make_puzzle(grid: np.ndarray, disassembly=None, name: str = "form", forms: int = 1,
-                rotation_index: int = 9, voxel_size_mm: float = 10.0) -> Puzzle:
+def make_puzzle(
+    grid: np.ndarray,
+    disassembly=None,
+    name: str = "form",
+    forms: int = 1,
+    rotation_index: int = 9,
+    voxel_size_mm: float = 10.0,
+) -> Puzzle:
     """A puzzle from one labelled grid; extra forms are the grid rotated by
     ROTATIONS[rotation_index] (repeatedly), with the disassembly rotated too."""
-    grids, names, dis = [grid.astype(np.int32)], [name if forms == 1 else f"{name}_a"], [list(disassembly or [])]
+    grids, names, dis = (
+        [grid.astype(np.int32)],
+        [name if forms == 1 else f"{name}_a"],
+        [list(disassembly or [])],
+    )
     R = ROTATIONS[rotation_index]
     for k in range(1, forms):
         Rk = np.linalg.matrix_power(R, k)
         grids.append(rotate_grid(grid, Rk))
         names.append(f"{name}_{'abcdefgh'[k]}")
         dis.append([(p, rotate_direction_name(Rk, d)) for p, d in (disassembly or [])])
-    return from_label_grids(grids, names, voxel_size_mm=voxel_size_mm, disassembly=dis,
-                            meta={"sample": name})
+    return from_label_grids(
+        grids, names, voxel_size_mm=voxel_size_mm, disassembly=dis, meta={"sample": name}
+    )
 
 
 def nested_cups(forms: int = 2, voxel_size_mm: float = 10.0) -> Puzzle:
-    return make_puzzle(nested_cups_grid(), NESTED_CUPS_DISASSEMBLY, "cups", forms,
-                       voxel_size_mm=voxel_size_mm)
+    return make_puzzle(
+        nested_cups_grid(), NESTED_CUPS_DISASSEMBLY, "cups", forms, voxel_size_mm=voxel_size_mm
+    )
 
 
 def two_slabs() -> Puzzle:
@@ -105,5 +123,6 @@ def two_slabs() -> Puzzle:
 
 def greedy_order(grid: np.ndarray):
     from .blocking import greedy_disassembly
+
     ids = sorted(set(np.unique(grid).tolist()) - {0})
     return greedy_disassembly(grid, ids)

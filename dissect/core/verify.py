@@ -9,9 +9,17 @@ Also reported: free subsets per violating direction pair, per-piece free
 directions, conventional and recursive interlocking, greedy removal order,
 piece sizes and appearance changes against `original`.
 """
+
 import numpy as np
 
-from .blocking import blocking_graphs, free_directions, gi_violations, greedy_disassembly, interlocking_key, removable
+from .blocking import (
+    blocking_graphs,
+    free_directions,
+    gi_violations,
+    greedy_disassembly,
+    interlocking_key,
+    removable,
+)
 from .grid import DIR_INDEX, boundary, is_connected
 from .puzzle import Puzzle
 
@@ -30,8 +38,10 @@ def _placement_errors(puzzle: Puzzle) -> list[str]:
             extra = len(g - w) + int((~inside).sum())
             missing = len(w - g)
             if extra or missing:
-                errors.append(f"piece {p.id} in form {form.name!r}: placement differs from labels "
-                              f"({extra} extra, {missing} missing voxels)")
+                errors.append(
+                    f"piece {p.id} in form {form.name!r}: placement differs from labels "
+                    f"({extra} extra, {missing} missing voxels)"
+                )
     return errors
 
 
@@ -42,11 +52,14 @@ def _appearance(form) -> dict:
     final = form.labels > 0
     bnd = boundary(orig)
     inner = orig & ~bnd
-    out = {"original_voxels": int(orig.sum()), "final_voxels": int(final.sum()),
-           "boundary_voxels": int(bnd.sum()),
-           "deleted_boundary": int((bnd & ~final).sum()),
-           "deleted_internal": int((inner & ~final).sum()),
-           "added": int((final & ~orig).sum())}
+    out = {
+        "original_voxels": int(orig.sum()),
+        "final_voxels": int(final.sum()),
+        "boundary_voxels": int(bnd.sum()),
+        "deleted_boundary": int((bnd & ~final).sum()),
+        "deleted_internal": int((inner & ~final).sum()),
+        "added": int((final & ~orig).sum()),
+    }
     out["hole_ratio"] = out["deleted_boundary"] / max(1, out["boundary_voxels"])
     return out
 
@@ -67,8 +80,12 @@ def _sequence(form, present: list[int]) -> tuple[bool, str | None]:
 def check_form(form, ids: list[int]) -> dict:
     labels = form.labels
     present = sorted(set(np.unique(labels).tolist()) - {0})
-    out = {"name": form.name, "dims": list(form.dims), "pieces_present": len(present),
-           "missing_pieces": sorted(set(ids) - set(present))}
+    out = {
+        "name": form.name,
+        "dims": list(form.dims),
+        "pieces_present": len(present),
+        "missing_pieces": sorted(set(ids) - set(present)),
+    }
     out["disconnected_pieces"] = [p for p in present if not is_connected(labels == p)]
     G = blocking_graphs(labels, max(ids))
     viol = gi_violations(G, present)
@@ -102,9 +119,11 @@ def _recursive(form, G: np.ndarray, present: list[int]) -> dict:
             break
         key = interlocking_key(G, left)
         if key != step.piece:
-            return {"interlocking": False,
-                    "failed_step": j + 1,
-                    "reason": f"with {len(left)} pieces left the key is {key}, not piece {step.piece}"}
+            return {
+                "interlocking": False,
+                "failed_step": j + 1,
+                "reason": f"with {len(left)} pieces left the key is {key}, not piece {step.piece}",
+            }
         if step.piece not in left:
             return {"interlocking": False, "failed_step": j + 1, "reason": "piece not present"}
         left.remove(step.piece)
@@ -115,8 +134,12 @@ def verify(puzzle: Puzzle) -> dict:
     """Check every rule; returns the report (see `dissect verify --json`)."""
     ids = puzzle.ids
     sizes = [p.size for p in puzzle.pieces]
-    rep = {"valid": False, "reasons": [], "pieces": len(ids),
-           "piece_sizes": {"min": min(sizes), "max": max(sizes), "mean": float(np.mean(sizes))}}
+    rep = {
+        "valid": False,
+        "reasons": [],
+        "pieces": len(ids),
+        "piece_sizes": {"min": min(sizes), "max": max(sizes), "mean": float(np.mean(sizes))},
+    }
     errors = _placement_errors(puzzle)
     rep["dissection"] = not errors
     rep["errors"] = errors
@@ -129,8 +152,10 @@ def verify(puzzle: Puzzle) -> dict:
         if fr["disconnected_pieces"]:
             reasons.append(f"form {n!r}: pieces {fr['disconnected_pieces']} are not face-connected")
         for v in fr["gi_violations"]:
-            reasons.append(f"form {n!r}: not generalized interlocking: pieces {v['free_subset']} "
-                           f"can move along both {v['directions'][0]} and {v['directions'][1]}")
+            reasons.append(
+                f"form {n!r}: not generalized interlocking: pieces {v['free_subset']} "
+                f"can move along both {v['directions'][0]} and {v['directions'][1]}"
+            )
         if not fr["sequence_valid"]:
             reasons.append(f"form {n!r}: disassembly list invalid: {fr['sequence_error']}")
         if not fr["greedy_disassemblable"]:
@@ -145,15 +170,21 @@ def summary_lines(rep: dict) -> list[str]:
     for fr in rep["forms"]:
         app = ""
         if "boundary_voxels" in fr:
-            app = (f" holes={fr['deleted_boundary']}/{fr['boundary_voxels']} "
-                   f"({100 * fr['hole_ratio']:.1f}%) internal_deleted={fr['deleted_internal']} "
-                   f"added={fr['added']}")
+            app = (
+                f" holes={fr['deleted_boundary']}/{fr['boundary_voxels']} "
+                f"({100 * fr['hole_ratio']:.1f}%) internal_deleted={fr['deleted_internal']} "
+                f"added={fr['added']}"
+            )
         ci = fr["conventional_interlocking"]
-        lines.append(f"form {fr['name']}: generalized_interlocking={fr['generalized_interlocking']} "
-                     f"({len(fr['gi_violations'])} violating direction pairs) "
-                     f"conventional={'key ' + str(ci['key']) if ci['interlocking'] else False} "
-                     f"sequence={fr['sequence_valid']} greedy={fr['greedy_disassemblable']}{app}")
+        lines.append(
+            f"form {fr['name']}: generalized_interlocking={fr['generalized_interlocking']} "
+            f"({len(fr['gi_violations'])} violating direction pairs) "
+            f"conventional={'key ' + str(ci['key']) if ci['interlocking'] else False} "
+            f"sequence={fr['sequence_valid']} greedy={fr['greedy_disassemblable']}{app}"
+        )
     s = rep["piece_sizes"]
-    lines.append(f"pieces={rep['pieces']} sizes min={s['min']} max={s['max']} mean={s['mean']:.1f} "
-                 f"dissection={rep['dissection']} valid={rep['valid']}")
+    lines.append(
+        f"pieces={rep['pieces']} sizes min={s['min']} max={s['max']} mean={s['mean']:.1f} "
+        f"dissection={rep['dissection']} valid={rep['valid']}"
+    )
     return lines

@@ -1,1 +1,3 @@
-"""Pictures of voxel puzzles on the core alone: the palette, cameras and voxel drawing (`draw`) and the solver's previews (`preview`)."""
+"""Pictures of voxel puzzles on the core alone: the palette, cameras and voxel drawing (`draw`) and
+the solver's previews (`preview`).
+"""

@@ -9,6 +9,7 @@ Coordinates: voxel units, +z up. The camera looks at the scene from
 (azimuth, elevation) degrees; azimuth 0 looks along +y (from -y), increasing
 counter-clockwise seen from above.
 """
+
 from __future__ import annotations
 
 import colorsys
@@ -29,9 +30,20 @@ _FACE_CORNERS = {
     4: [(0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)],
     5: [(0, 0, 0), (0, 1, 0), (1, 1, 0), (1, 0, 0)],
 }
-_BASE = ((0.90, 0.36, 0.30), (0.27, 0.52, 0.85), (0.97, 0.75, 0.22), (0.35, 0.72, 0.42),
-         (0.62, 0.40, 0.78), (0.95, 0.55, 0.15), (0.20, 0.74, 0.78), (0.86, 0.42, 0.66),
-         (0.58, 0.70, 0.22), (0.55, 0.38, 0.28), (0.45, 0.47, 0.90), (0.92, 0.82, 0.50))
+_BASE = (
+    (0.90, 0.36, 0.30),
+    (0.27, 0.52, 0.85),
+    (0.97, 0.75, 0.22),
+    (0.35, 0.72, 0.42),
+    (0.62, 0.40, 0.78),
+    (0.95, 0.55, 0.15),
+    (0.20, 0.74, 0.78),
+    (0.86, 0.42, 0.66),
+    (0.58, 0.70, 0.22),
+    (0.55, 0.38, 0.28),
+    (0.45, 0.47, 0.90),
+    (0.92, 0.82, 0.50),
+)
 
 
 def piece_color(pid: int) -> tuple[int, int, int]:
@@ -52,8 +64,8 @@ def mute(rgb, amount: float = 0.7, toward=(235, 235, 235)) -> tuple[int, int, in
 
 @dataclass
 class Camera:
-    azimuth: float = 35.0     # degrees
-    elevation: float = 28.0   # degrees
+    azimuth: float = 35.0  # degrees
+    elevation: float = 28.0  # degrees
 
     def basis(self):
         """(right, up, forward) unit vectors; forward points from the camera into the scene."""
@@ -74,8 +86,11 @@ def exposed_faces(labels: np.ndarray):
     corners, dirs, labs = [], [], []
     for d in range(6):
         v = DIR_VECTORS[d]
-        nb = pad[1 + v[0]: pad.shape[0] - 1 + v[0], 1 + v[1]: pad.shape[1] - 1 + v[1],
-                 1 + v[2]: pad.shape[2] - 1 + v[2]]
+        nb = pad[
+            1 + v[0] : pad.shape[0] - 1 + v[0],
+            1 + v[1] : pad.shape[1] - 1 + v[1],
+            1 + v[2] : pad.shape[2] - 1 + v[2],
+        ]
         idx = np.argwhere(occ & ~nb)
         if len(idx) == 0:
             continue
@@ -96,10 +111,16 @@ class View:
         self.size = size
         self.right, self.up, self.forward = camera.basis()
         lo, hi = np.asarray(bounds_lo, float), np.asarray(bounds_hi, float)
-        box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        box = np.array(
+            [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+        )
         sx, sy = box @ self.right, box @ self.up
         w, h = size
-        span = max((sx.max() - sx.min()) / (w * (1 - 2 * margin)), (sy.max() - sy.min()) / (h * (1 - 2 * margin)), 1e-9)
+        span = max(
+            (sx.max() - sx.min()) / (w * (1 - 2 * margin)),
+            (sy.max() - sy.min()) / (h * (1 - 2 * margin)),
+            1e-9,
+        )
         self.scale = 1.0 / span
         self.cx, self.cy = (sx.max() + sx.min()) / 2, (sy.max() + sy.min()) / 2
 
@@ -118,8 +139,16 @@ _LIGHT = np.array([0.35, -0.55, 0.75])
 _LIGHT /= np.linalg.norm(_LIGHT)
 
 
-def draw_voxels(img: Image.Image, view: View, labels: np.ndarray, colors: dict, offset=(0, 0, 0),
-                outline: float = 0.55, supersample: int = 1, faces=None) -> None:
+def draw_voxels(
+    img: Image.Image,
+    view: View,
+    labels: np.ndarray,
+    colors: dict,
+    offset=(0, 0, 0),
+    outline: float = 0.55,
+    supersample: int = 1,
+    faces=None,
+) -> None:
     """Paint the exposed faces of `labels` (shifted by `offset` voxels) into img.
     `colors` maps label -> (r, g, b); labels missing from it are not drawn."""
     corners, dirs, labs = faces if faces is not None else exposed_faces(labels)
@@ -146,8 +175,15 @@ def draw_voxels(img: Image.Image, view: View, labels: np.ndarray, colors: dict, 
         draw.line(pts + [pts[0]], fill=edge, width=max(1, supersample))
 
 
-def render(labels: np.ndarray, colors: dict | None = None, camera: Camera | None = None,
-           size=(480, 400), background=(255, 255, 255), bounds=None, supersample: int = 2) -> Image.Image:
+def render(
+    labels: np.ndarray,
+    colors: dict | None = None,
+    camera: Camera | None = None,
+    size=(480, 400),
+    background=(255, 255, 255),
+    bounds=None,
+    supersample: int = 2,
+) -> Image.Image:
     """Render a labelled grid. `colors` defaults to piece_color per label;
     `bounds` = (lo, hi) in voxel units fixes the framing across images."""
     labels = np.asarray(labels)
@@ -165,8 +201,12 @@ def render_occupancy(occ: np.ndarray, rgb=(120, 150, 200), **kw) -> Image.Image:
     return render(np.asarray(occ).astype(np.int32), colors={1: rgb}, **kw)
 
 
-def side_by_side(images: list[Image.Image], titles: list[str] | None = None, pad: int = 8,
-                 background=(255, 255, 255)) -> Image.Image:
+def side_by_side(
+    images: list[Image.Image],
+    titles: list[str] | None = None,
+    pad: int = 8,
+    background=(255, 255, 255),
+) -> Image.Image:
     """Concatenate images horizontally with optional titles above each."""
     th = 22 if titles else 0
     w = sum(i.width for i in images) + pad * (len(images) + 1)
@@ -186,11 +226,14 @@ def side_by_side(images: list[Image.Image], titles: list[str] | None = None, pad
 def text_font(size: int):
     """DejaVuSans from matplotlib (ships with a dependency; no system fonts needed)."""
     from PIL import ImageFont
+
     return ImageFont.truetype(str(font_path()), size)
 
 
 def font_path():
     """Path of DejaVuSans.ttf shipped inside matplotlib."""
     from pathlib import Path
+
     import matplotlib
+
     return Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"

@@ -1,15 +1,17 @@
 """Preview pictures of designed puzzles (PNG): each form with its pieces
 coloured, and every piece alone on a grid. Voxel units, +z up."""
+
 from __future__ import annotations
 
 import numpy as np
 from PIL import Image, ImageDraw
 
-from .draw import Camera, piece_color, text_font, render, side_by_side
+from .draw import Camera, piece_color, render, side_by_side, text_font
 
 
-def form_image(labels: np.ndarray, size=(520, 440), camera: Camera | None = None,
-               grey_label: int | None = None) -> Image.Image:
+def form_image(
+    labels: np.ndarray, size=(520, 440), camera: Camera | None = None, grey_label: int | None = None
+) -> Image.Image:
     colors = {int(v): piece_color(int(v)) for v in np.unique(labels) if v > 0}
     if grey_label is not None and grey_label in colors:
         colors[grey_label] = (175, 175, 175)

@@ -1,19 +1,23 @@
 """Alignments of the two remaining volumes: candidate transforms ranked by their FFT overlap."""
+
 from __future__ import annotations
 
 import numpy as np
 
 from dissect.core.grid import ROTATIONS
-from .state import Transform, gather
+
+from .state import Transform
 
 
-def candidate_transforms(R0: np.ndarray, R1: np.ndarray, lo: int, per_rotation: int = 3,
-                         limit: int = 24) -> list[Transform]:
+def candidate_transforms(
+    R0: np.ndarray, R1: np.ndarray, lo: int, per_rotation: int = 3, limit: int = 24
+) -> list[Transform]:
     """The alignments model 0 -> model 1 under which at least `lo` voxels of
     R0 land in R1: for each of the 24 rotations the `per_rotation` best
     translations (overlap counted for every translation at once by FFT
     correlation), the `limit` best overall, largest overlap first."""
     from scipy.signal import correlate
+
     V0 = np.argwhere(R0)
     if not len(V0) or not R1.any():
         return []

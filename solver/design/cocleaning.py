@@ -10,13 +10,15 @@ the piece (cut off by deletions) is deleted. Repeated until no fragment is
 left. The piece is discarded when it exceeds 1.4 M voxels or the deleted
 voxels' total noticeability exceeds 0.05 M.
 """
+
 from __future__ import annotations
 
 import numpy as np
 from scipy import ndimage
 
-from .coexpanding import Build
 from dissect.core.grid import FACE6
+
+from .coexpanding import Build
 from .state import columns, gather
 
 
@@ -36,8 +38,9 @@ def fragments(r: np.ndarray, piece: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return touch, frag & ~touch
 
 
-def coclean(build: Build, notice: tuple, max_size: float, max_notice: float,
-            max_rounds: int = 30) -> tuple[bool, str]:
+def coclean(
+    build: Build, notice: tuple, max_size: float, max_notice: float, max_rounds: int = 30
+) -> tuple[bool, str]:
     """Clean `build` in place. Returns (ok, reason when not ok)."""
     T = build.T
     for _ in range(max_rounds):

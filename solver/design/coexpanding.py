@@ -8,6 +8,7 @@ needed to keep the shapes equal x the noticeability of the far voxel) and
 adds one, drawn with probability inversely proportional to E, together with
 its column; until the piece has about 0.6 M voxels.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -16,24 +17,32 @@ import numpy as np
 from scipy import ndimage
 
 from dissect.core.grid import FACE6
+
 from .state import Columns, Transform, column_cost, columns, gather
 
 
 @dataclass
 class Build:
     """A piece under construction in both models (all grids bool)."""
+
     T: Transform
     dirs: tuple[int, int]
-    r: list[np.ndarray]          # remaining volumes, shrinking as the piece grows
-    p: list[np.ndarray]          # the piece in each model
-    deleted: list[np.ndarray]    # voxels deleted while building this piece
+    r: list[np.ndarray]  # remaining volumes, shrinking as the piece grows
+    p: list[np.ndarray]  # the piece in each model
+    deleted: list[np.ndarray]  # voxels deleted while building this piece
     _near: np.ndarray | None = None  # cache: P^1 and its face neighbours
 
     @classmethod
-    def start(cls, remain: tuple[np.ndarray, np.ndarray], T: Transform, dirs, seed0: np.ndarray) -> "Build":
-        b = cls(T, tuple(dirs), [remain[0].copy(), remain[1].copy()],
-                [np.zeros(remain[0].shape, bool), np.zeros(remain[1].shape, bool)],
-                [np.zeros(remain[0].shape, bool), np.zeros(remain[1].shape, bool)])
+    def start(
+        cls, remain: tuple[np.ndarray, np.ndarray], T: Transform, dirs, seed0: np.ndarray
+    ) -> "Build":
+        b = cls(
+            T,
+            tuple(dirs),
+            [remain[0].copy(), remain[1].copy()],
+            [np.zeros(remain[0].shape, bool), np.zeros(remain[1].shape, bool)],
+            [np.zeros(remain[0].shape, bool), np.zeros(remain[1].shape, bool)],
+        )
         b.add_columns(columns(b.r[0], b.r[1], T, seed0[None, :], dirs[0]), np.array([0]))
         return b
 
@@ -42,8 +51,13 @@ class Build:
         return int(self.p[0].sum())
 
     def copy(self) -> "Build":
-        return Build(self.T, self.dirs, [a.copy() for a in self.r], [a.copy() for a in self.p],
-                     [a.copy() for a in self.deleted])
+        return Build(
+            self.T,
+            self.dirs,
+            [a.copy() for a in self.r],
+            [a.copy() for a in self.p],
+            [a.copy() for a in self.deleted],
+        )
 
     def add_columns(self, col: Columns, rows: np.ndarray) -> list:
         """Add the columns `rows` of `col`: their runs join the piece, the voxels
@@ -76,7 +90,7 @@ class Build:
         return changed
 
     def undo(self, changed: list) -> None:
-        self._near = None          # recomputed on the next frontier()
+        self._near = None  # recomputed on the next frontier()
         for k, (take, gone) in enumerate(changed):
             if len(take):
                 tk = tuple(take.T)
@@ -101,6 +115,7 @@ class Build:
         if self._near is None or len(pts) == 0:
             return
         from dissect.core.grid import DIR_VECTORS
+
         shape = np.array(self._near.shape)
         q = (pts[:, None, :] + np.vstack([np.zeros(3, int), DIR_VECTORS])[None]).reshape(-1, 3)
         q = q[np.all((q >= 0) & (q < shape), axis=1)]
@@ -124,7 +139,7 @@ def keeps_connected(r: np.ndarray, removed: np.ndarray) -> bool:
     for v in removed:
         lo = np.maximum(v - 1, 0)
         hi = np.minimum(v + 2, shape)
-        box = r[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+        box = r[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
         c = v - lo
         present = []
         for d in range(3):
@@ -141,9 +156,18 @@ def keeps_connected(r: np.ndarray, removed: np.ndarray) -> bool:
     return True if local_ok else _connected(r)
 
 
-def coexpand(build: Build, ao: tuple, notice: tuple, target: float, omega: float,
-             rng: np.random.Generator, *, notice_budget: float = np.inf, guard: bool = False,
-             allow: np.ndarray | None = None) -> int:
+def coexpand(
+    build: Build,
+    ao: tuple,
+    notice: tuple,
+    target: float,
+    omega: float,
+    rng: np.random.Generator,
+    *,
+    notice_budget: float = np.inf,
+    guard: bool = False,
+    allow: np.ndarray | None = None,
+) -> int:
     """Grow `build` in place until it has >= target voxels (or cannot grow).
 
     Candidates whose deletions alone would take the piece's deleted
@@ -163,8 +187,9 @@ def coexpand(build: Build, ao: tuple, notice: tuple, target: float, omega: float
         if len(cand) == 0:
             break
         col = columns(build.r[0], build.r[1], build.T, cand, build.dirs[0])
-        cost = (gather(notice[0], col.pts0, 0.0) * col.del0).sum(1) + \
-            (gather(notice[1], col.pts1, 0.0) * col.del1).sum(1)
+        cost = (gather(notice[0], col.pts0, 0.0) * col.del0).sum(1) + (
+            gather(notice[1], col.pts1, 0.0) * col.del1
+        ).sum(1)
         ok = spent + cost <= notice_budget
         if not ok.any():
             break
@@ -172,8 +197,9 @@ def coexpand(build: Build, ao: tuple, notice: tuple, target: float, omega: float
         w = np.where(ok, 1.0 / np.maximum(E, 1e-9), 0.0)
         i = int(rng.choice(len(w), p=w / w.sum()))
         changed = build.add_columns(col, np.array([i]))
-        if guard and not all(keeps_connected(build.r[k], np.concatenate(changed[k]))
-                             for k in (0, 1)):
+        if guard and not all(
+            keeps_connected(build.r[k], np.concatenate(changed[k])) for k in (0, 1)
+        ):
             # our extension: a step that cuts a fragment off a remaining
             # volume is undone (co-cleaning would have to delete or absorb it)
             build.undo(changed)

@@ -14,6 +14,7 @@ extraction directions and the piece transform T_i.
    piece must correspond), d1 being drawn at random among those.
    (`pair_seeds` rule "free" is our measured alternative, see its docstring.)
 """
+
 from __future__ import annotations
 
 from collections import Counter
@@ -23,17 +24,18 @@ import numpy as np
 from scipy import ndimage
 
 from dissect.core.grid import DIR_VECTORS, FACE6, ROT_DIR, ROTATIONS, ahead, boundary
+
 from .metrics import principal_axes
 from .state import Transform
 
 
 @dataclass
 class SeedCandidate:
-    voxel: np.ndarray        # (3,)
-    free: list[int]          # directions along which it can be taken straight out
-    eigvals: np.ndarray      # F = [l1, l2, l3]
-    axes: np.ndarray         # principal axes (columns)
-    C: float                 # compactness
+    voxel: np.ndarray  # (3,)
+    free: list[int]  # directions along which it can be taken straight out
+    eigvals: np.ndarray  # F = [l1, l2, l3]
+    axes: np.ndarray  # principal axes (columns)
+    C: float  # compactness
 
 
 @dataclass
@@ -41,10 +43,10 @@ class Seed:
     voxels: tuple[np.ndarray, np.ndarray]
     dirs: tuple[int, int]
     T: Transform
-    score: float             # S(v1, v2)
-    variant: int             # which sign ambiguity (0..3)
-    rank: int = 0            # rank of the seed pair by S(v1, v2)
-    region: np.ndarray | None = None   # region seeds: co-expansion stays inside this mask (model 0)
+    score: float  # S(v1, v2)
+    variant: int  # which sign ambiguity (0..3)
+    rank: int = 0  # rank of the seed pair by S(v1, v2)
+    region: np.ndarray | None = None  # region seeds: co-expansion stays inside this mask (model 0)
 
 
 def clear_directions(R: np.ndarray) -> np.ndarray:
@@ -67,7 +69,9 @@ def local_shape(R: np.ndarray, v: np.ndarray, size: int):
     return w, E
 
 
-def candidates(R: np.ndarray, S: np.ndarray, C: np.ndarray, L: int, size: int) -> list[SeedCandidate]:
+def candidates(
+    R: np.ndarray, S: np.ndarray, C: np.ndarray, L: int, size: int
+) -> list[SeedCandidate]:
     clear = clear_directions(R)
     idx = np.argwhere(S > 0)
     if len(idx) == 0:
@@ -103,8 +107,9 @@ def _sign_variants(E0: np.ndarray, E1: np.ndarray) -> list[np.ndarray]:
     return out
 
 
-def rank_pairs(cands0: list[SeedCandidate], cands1: list[SeedCandidate], K: int,
-               per_seed: int = 0) -> list[tuple[float, int, int]]:
+def rank_pairs(
+    cands0: list[SeedCandidate], cands1: list[SeedCandidate], K: int, per_seed: int = 0
+) -> list[tuple[float, int, int]]:
     """The K best seed pairs by S(v1, v2) = C(v1) C(v2) / dist(F1, F2), eq. (4),
     as (score, index in cands0, index in cands1).
 
@@ -130,9 +135,20 @@ def rank_pairs(cands0: list[SeedCandidate], cands1: list[SeedCandidate], K: int,
     return picked
 
 
-def pair_seeds(a: SeedCandidate, b: SeedCandidate, score: float, rank: int, rng: np.random.Generator,
-               rule: str = "pca", R: tuple | None = None, tables: ColumnTables | None = None, *,
-               cap: int = 0, per_pair: int = 4, radius: int = 3) -> list[Seed]:
+def pair_seeds(
+    a: SeedCandidate,
+    b: SeedCandidate,
+    score: float,
+    rank: int,
+    rng: np.random.Generator,
+    rule: str = "pca",
+    R: tuple | None = None,
+    tables: ColumnTables | None = None,
+    *,
+    cap: int = 0,
+    per_pair: int = 4,
+    radius: int = 3,
+) -> list[Seed]:
     """The transforms T_i (and extraction directions) tried for one seed pair.
 
     rule "pca" (the paper, 5.2 step 3): the rotations snapped from the local
@@ -145,10 +161,17 @@ def pair_seeds(a: SeedCandidate, b: SeedCandidate, score: float, rank: int, rng:
     whole piece are kept, in that order.
     rule "identity": one shape cut into interlocking pieces (`dissect
     interlock`), every piece keeps its place."""
+
     def seed(rot, d0, variant):
         t = b.voxel - rot @ a.voxel
-        return Seed((a.voxel, b.voxel), (int(d0), int(ROT_DIR[_rot_index(rot), d0])),
-                    Transform(rot.astype(np.int64), t.astype(np.int64)), score, variant, rank)
+        return Seed(
+            (a.voxel, b.voxel),
+            (int(d0), int(ROT_DIR[_rot_index(rot), d0])),
+            Transform(rot.astype(np.int64), t.astype(np.int64)),
+            score,
+            variant,
+            rank,
+        )
 
     if rule == "identity":
         return [seed(ROTATIONS[0], d0, v) for v, d0 in enumerate(a.free[:per_pair])]
@@ -193,6 +216,7 @@ class ColumnTables:
     tail[k][d][p] = total noticeability of the remaining voxels at p and
     beyond along d. With these, the noticeability a column of section 5.2
     would delete is two lookups (see `column_deletion`)."""
+
     run: list
     tail: list
 
@@ -229,11 +253,13 @@ def column_deletion(tab: ColumnTables, T: Transform, d0: int, pts: np.ndarray) -
     models are remaining joins the piece, everything remaining beyond it in
     either model is deleted (the same rule as state.columns)."""
     from .state import gather
+
     d1 = T.dir_fwd(d0)
     q = T.fwd(pts)
     L = np.minimum(gather(tab.run[0][d0], pts, 0), gather(tab.run[1][d1], q, 0))[:, None]
-    return (gather(tab.tail[0][d0], pts + L * DIR_VECTORS[d0], 0.0)
-            + gather(tab.tail[1][d1], q + L * DIR_VECTORS[d1], 0.0))
+    return gather(tab.tail[0][d0], pts + L * DIR_VECTORS[d0], 0.0) + gather(
+        tab.tail[1][d1], q + L * DIR_VECTORS[d1], 0.0
+    )
 
 
 def deletes_nothing(tab: ColumnTables, T: Transform, d0: int, pts: np.ndarray) -> np.ndarray:
@@ -242,13 +268,15 @@ def deletes_nothing(tab: ColumnTables, T: Transform, d0: int, pts: np.ndarray) -
     return column_deletion(tab, T, d0, pts) <= 1e-9
 
 
-def free_region(R: tuple, tab: ColumnTables, T: Transform, d0: int, seed: np.ndarray, radius: int,
-                cap: int) -> int:
+def free_region(
+    R: tuple, tab: ColumnTables, T: Transform, d0: int, seed: np.ndarray, radius: int, cap: int
+) -> int:
     """Room to grow: the face-connected region around `seed` that a piece with
     transform T and direction d0 could take without deleting a noticeable
     voxel (positions p of R0 with T(p) in R1 whose columns, section 5.2,
     delete nothing noticeable). Returns its size, up to `cap`."""
     from .state import gather
+
     R0, R1 = R
     pts = _box_points(seed, radius, R0.shape)
     pts = pts[R0[tuple(pts.T)]]
@@ -273,19 +301,20 @@ def _viable_ranked(a: SeedCandidate, b: SeedCandidate, R: tuple, radius: int, de
     then the local joint volume. Only pairs whose seeds have such a voxel.
     All 24 rotations and directions are evaluated at once."""
     from .state import gather
+
     R0, R1 = R
     box = _box_points(a.voxel, radius, R0.shape)
     box = box[R0[tuple(box.T)]]
-    t = b.voxel[None, :] - np.einsum("rij,j->ri", ROTATIONS, a.voxel)        # (24, 3)
-    mapped = np.einsum("rij,nj->rni", ROTATIONS, box) + t[:, None, :]          # (24, n, 3)
-    joint = gather(R1, mapped, False).sum(1)                                   # (24,)
+    t = b.voxel[None, :] - np.einsum("rij,j->ri", ROTATIONS, a.voxel)  # (24, 3)
+    mapped = np.einsum("rij,nj->rni", ROTATIONS, box) + t[:, None, :]  # (24, n, 3)
+    joint = gather(R1, mapped, False).sum(1)  # (24,)
     k = np.arange(1, depth + 1)
-    below0 = gather(R0, a.voxel - k[None, :, None] * DIR_VECTORS[:, None, :], False)   # (6, depth)
+    below0 = gather(R0, a.voxel - k[None, :, None] * DIR_VECTORS[:, None, :], False)  # (6, depth)
     below1 = gather(R1, b.voxel - k[None, :, None] * DIR_VECTORS[:, None, :], False)
     free0 = np.array(a.free)
-    d1 = ROT_DIR[:, free0]                                                      # (24, f)
+    d1 = ROT_DIR[:, free0]  # (24, f)
     ok = np.isin(d1, b.free)
-    both = below0[free0][None, :, :] & below1[d1]                               # (24, f, depth)
+    both = below0[free0][None, :, :] & below1[d1]  # (24, f, depth)
     inward = np.where(both.all(2), depth, np.argmin(both, axis=2))
     ok &= inward > 0
     if not ok.any():
@@ -314,6 +343,7 @@ def common_regions(R: tuple, tab: ColumnTables, cap: int, transforms: list[Trans
     model; yields (index of T, d0, component mask) for each face-connected
     component of at least `cap` voxels."""
     from .state import gather
+
     R0, R1 = R
     P0 = np.argwhere(R0)
     if not len(P0) or cap <= 0:
@@ -334,8 +364,15 @@ def common_regions(R: tuple, tab: ColumnTables, cap: int, transforms: list[Trans
                 yield ti, d0, lab == c
 
 
-def region_seeds(R: tuple, tab: ColumnTables, S0: np.ndarray, cap: int, count: int,
-                 transforms: list[Transform], rank0: int = 0) -> list[Seed]:
+def region_seeds(
+    R: tuple,
+    tab: ColumnTables,
+    S0: np.ndarray,
+    cap: int,
+    count: int,
+    transforms: list[Transform],
+    rank0: int = 0,
+) -> list[Seed]:
     """Seeds inside common regions (our extension to 5.2): one seed per
     component of `common_regions`, its boundary voxel of R0 with the highest
     S(v) (eq. 3, hard voxels first); the `count` components with the highest
@@ -361,6 +398,15 @@ def region_seeds(R: tuple, tab: ColumnTables, S0: np.ndarray, cap: int, count: i
     out = []
     for rank, (negs, ti, d0, v, comp) in enumerate(opts[:count]):
         T = transforms[ti]
-        out.append(Seed((v, T.fwd(v[None])[0]), (int(d0), int(T.dir_fwd(d0))), T, -negs, 5, rank0 + rank,
-                        comp))
+        out.append(
+            Seed(
+                (v, T.fwd(v[None])[0]),
+                (int(d0), int(T.dir_fwd(d0))),
+                T,
+                -negs,
+                5,
+                rank0 + rank,
+                comp,
+            )
+        )
     return out

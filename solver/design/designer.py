@@ -3,6 +3,7 @@
 voxelize (3) -> construction-tree search (5.1-5.4) -> post-process (5.5) ->
 puzzle.json, checked by dissect.core.verify before it is written.
 """
+
 from __future__ import annotations
 
 import time
@@ -11,14 +12,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dissect.core.errors import InputError
-
 from dissect.core.grid import DIR_NAMES
+from dissect.core.puzzle import Form, Piece, Placement, Puzzle, Step
+from dissect.core.verify import verify
+
 from .params import Params
 from .postprocess import postprocess
-from dissect.core.puzzle import Form, Piece, Placement, Puzzle, Step
 from .search import NoSolution, Stats, TimeLimit, make_inputs, search
 from .state import DELETED, State, initial_state
-from dissect.core.verify import verify
 
 MIN_PIECE_VOXELS = 4
 
@@ -39,8 +40,10 @@ def check_request(voxels: int, pieces: int) -> None:
         raise InputError(f"`pieces` {pieces}: a dissection puzzle needs at least 2 pieces")
     if voxels / pieces < MIN_PIECE_VOXELS:
         most = voxels // MIN_PIECE_VOXELS
-        raise InputError(f"`pieces` {pieces} is too many for {voxels} voxels (at most {most} at this "
-                         f"resolution, {MIN_PIECE_VOXELS} voxels a piece); raise `resolution` or lower `pieces`")
+        raise InputError(
+            f"`pieces` {pieces} is too many for {voxels} voxels (at most {most} at this "
+            f"resolution, {MIN_PIECE_VOXELS} voxels a piece); raise `resolution` or lower `pieces`"
+        )
 
 
 def to_puzzle(state: State, models, voxel_size_mm: float, meta: dict) -> Puzzle:
@@ -50,8 +53,16 @@ def to_puzzle(state: State, models, voxel_size_mm: float, meta: dict) -> Puzzle:
         vox = np.argwhere(state.lab[0] == rec.id)
         lo = vox.min(0)
         R, t = rec.T.rot.astype(np.int64), rec.T.t.astype(np.int64)
-        pieces.append(Piece(rec.id, vox - lo, [Placement(np.eye(3, dtype=np.int64), lo.astype(np.int64)),
-                                               Placement(R, R @ lo + t)]))
+        pieces.append(
+            Piece(
+                rec.id,
+                vox - lo,
+                [
+                    Placement(np.eye(3, dtype=np.int64), lo.astype(np.int64)),
+                    Placement(R, R @ lo + t),
+                ],
+            )
+        )
     forms = []
     for k, model in enumerate(models):
         labels = np.where(state.lab[k] > 0, state.lab[k], 0).astype(np.int32)
@@ -63,58 +74,105 @@ def to_puzzle(state: State, models, voxel_size_mm: float, meta: dict) -> Puzzle:
 def _form_stats(state: State, inp, k: int) -> dict:
     lab = state.lab[k]
     deleted = lab == DELETED
-    return {"deleted_boundary": int((deleted & inp.boundary[k]).sum()),
-            "deleted_internal": int((deleted & ~inp.boundary[k]).sum()),
-            "added": 0, "boundary_voxels": int(inp.boundary[k].sum())}
+    return {
+        "deleted_boundary": int((deleted & inp.boundary[k]).sum()),
+        "deleted_internal": int((deleted & ~inp.boundary[k]).sum()),
+        "added": 0,
+        "boundary_voxels": int(inp.boundary[k].sum()),
+    }
 
 
-def design_models(a, b, params: Params, *, voxel_size_mm: float = 8.0, progress=None,
-                  extra_meta: dict | None = None) -> DesignResult:
+def design_models(
+    a,
+    b,
+    params: Params,
+    *,
+    voxel_size_mm: float = 8.0,
+    progress=None,
+    extra_meta: dict | None = None,
+) -> DesignResult:
     """Design from two voxel models (solver.voxelize.VoxelModel)."""
     check_request(min(a.voxels, b.voxels), params.pieces)
     inp = make_inputs(a.occupancy, b.occupancy, a.noticeability, b.noticeability, params.pieces)
     stats = Stats()
     timings = {}
-    report = {"parameters": params.to_dict(),
-              "forms": [{"name": m.name, "dims": list(m.occupancy.shape), "voxels": m.voxels,
-                         "boundary_voxels": m.boundary_voxels} for m in (a, b)],
-              "target_piece_voxels": inp.M}
+    report = {
+        "parameters": params.to_dict(),
+        "forms": [
+            {
+                "name": m.name,
+                "dims": list(m.occupancy.shape),
+                "voxels": m.voxels,
+                "boundary_voxels": m.boundary_voxels,
+            }
+            for m in (a, b)
+        ],
+        "target_piece_voxels": inp.M,
+    }
     t0 = time.perf_counter()
     try:
         state = search(inp, initial_state(inp), params, stats, progress)
     except (TimeLimit, NoSolution) as exc:
         timings["construction"] = time.perf_counter() - t0
         report.update(seconds=timings, search=stats.to_dict())
-        why = ("the time limit ran out" if isinstance(exc, TimeLimit)
-               else "the construction tree was exhausted without a valid puzzle")
+        why = (
+            "the time limit ran out"
+            if isinstance(exc, TimeLimit)
+            else "the construction tree was exhausted without a valid puzzle"
+        )
         return DesignResult(None, report, partial=exc.best, failure=why, models=(a, b))
     timings["construction"] = time.perf_counter() - t0
     before = [_form_stats(state, inp, k) for k in (0, 1)]
     t1 = time.perf_counter()
     rng = np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=(1,)))
-    state, post = postprocess(state, inp, params.post, rng,
-                              size_m=(params.tree.size_min_m, params.tree.size_max_m))
+    state, post = postprocess(
+        state, inp, params.post, rng, size_m=(params.tree.size_min_m, params.tree.size_max_m)
+    )
     timings["postprocess"] = time.perf_counter() - t1
     after = [_form_stats(state, inp, k) for k in (0, 1)]
-    meta = {"seed": params.seed, "parameters": params.to_dict(), "tool_version": _version(),
-            "generator": "dissect design (Tang et al. 2019)"}
+    meta = {
+        "seed": params.seed,
+        "parameters": params.to_dict(),
+        "tool_version": _version(),
+        "generator": "dissect design (Tang et al. 2019)",
+    }
     meta.update(extra_meta or {})
     puzzle = to_puzzle(state, (a, b), voxel_size_mm, meta)
     check = verify(puzzle)
     sizes = [p.size for p in puzzle.pieces]
-    report.update(seconds={k: round(v, 3) for k, v in timings.items()}, search=stats.to_dict(),
-                  piece_sizes={"min": min(sizes), "max": max(sizes), "mean": float(np.mean(sizes)),
-                               "all": sizes},
-                  appearance=[{"form": m.name, "before_postprocess": bf, "after_postprocess": af}
-                              for m, bf, af in zip((a, b), before, after)],
-                  postprocess={"added_back": post.added_back, "attempts": post.attempts, "passes": post.passes},
-                  verify={"valid": check["valid"], "reasons": check["reasons"][:10]})
+    report.update(
+        seconds={k: round(v, 3) for k, v in timings.items()},
+        search=stats.to_dict(),
+        piece_sizes={
+            "min": min(sizes),
+            "max": max(sizes),
+            "mean": float(np.mean(sizes)),
+            "all": sizes,
+        },
+        appearance=[
+            {"form": m.name, "before_postprocess": bf, "after_postprocess": af}
+            for m, bf, af in zip((a, b), before, after)
+        ],
+        postprocess={
+            "added_back": post.added_back,
+            "attempts": post.attempts,
+            "passes": post.passes,
+        },
+        verify={"valid": check["valid"], "reasons": check["reasons"][:10]},
+    )
     if not check["valid"]:
-        return DesignResult(None, report, state=state, partial=state,
-                            failure="the designed puzzle failed the checker: " + check["reasons"][0], models=(a, b))
+        return DesignResult(
+            None,
+            report,
+            state=state,
+            partial=state,
+            failure="the designed puzzle failed the checker: " + check["reasons"][0],
+            models=(a, b),
+        )
     return DesignResult(puzzle, report, state=state, models=(a, b))
 
 
 def _version() -> str:
     from dissect import __version__
+
     return __version__

@@ -36,6 +36,7 @@ checks of `dissect verify` (re-checked on the result). Budgets are counted
 in solver conflicts, never seconds, so a seed gives the same puzzle on any
 machine; the clock only decides whether the run's time limit has passed.
 """
+
 from __future__ import annotations
 
 import time
@@ -45,14 +46,15 @@ import numpy as np
 
 from dissect.core.blocking import DIR_PAIRS, blocking_graphs, gi_fast, removable
 from dissect.core.grid import DIR_VECTORS, ROT_DIR, ROTATIONS, is_connected
+
 from ..sat import CHUNK_CONFLICTS, SOLVER, ClauseBuilder, face_neighbours, spent_conflicts
 from .alignments import candidate_transforms
 from .state import DELETED, PieceRecord, State, Transform, gather
 
-NOTICE_STEPS = 4   # N(v) is counted in quarters: a fully noticeable voxel weighs 4
+NOTICE_STEPS = 4  # N(v) is counted in quarters: a fully noticeable voxel weighs 4
 
 
-BIG_FORMULA = 200_000     # clauses; see `finish`
+BIG_FORMULA = 200_000  # clauses; see `finish`
 
 
 class EndTimeLimit(Exception):
@@ -62,7 +64,7 @@ class EndTimeLimit(Exception):
 @dataclass
 class EndResult:
     state: State | None
-    why: str                 # "" on success, else why there is no puzzle
+    why: str  # "" on success, else why there is no puzzle
     conflicts: int = 0
     cost: int | None = None  # noticeable deletions of the model, in quarters of N
 
@@ -70,8 +72,17 @@ class EndResult:
 class EndFormula(ClauseBuilder):
     """The formula of the module docstring for a state with n fixed pieces."""
 
-    def __init__(self, lab: list[np.ndarray], n_fixed: int, k: int, lo: int, hi: int,
-                 transforms: list[Transform], notice: tuple[np.ndarray, np.ndarray], hold: bool = True):
+    def __init__(
+        self,
+        lab: list[np.ndarray],
+        n_fixed: int,
+        k: int,
+        lo: int,
+        hi: int,
+        transforms: list[Transform],
+        notice: tuple[np.ndarray, np.ndarray],
+        hold: bool = True,
+    ):
         self.top = 0
         self.clauses = []
         self.nf, self.k, self.Ts = n_fixed, k, transforms
@@ -123,7 +134,7 @@ class EndFormula(ClauseBuilder):
         w = np.rint(notice[tuple(self.vox[f].T)] * NOTICE_STEPS).astype(int)
         w[(notice[tuple(self.vox[f].T)] > 0) & (w == 0)] = 1
         for v in np.flatnonzero(w > 0):
-            dl = int(self.new(1)[0])          # dl <- v in no new piece (deleted)
+            dl = int(self.new(1)[0])  # dl <- v in no new piece (deleted)
             self.add([dl] + X[v].tolist())
             self.cost_lits += [dl] * int(w[v])
 
@@ -140,7 +151,10 @@ class EndFormula(ClauseBuilder):
             to0 = self._lookup(0, T.inv(self.vox[1]))
             for j in range(self.k):
                 tl = int(self.t[j, c])
-                for src, dst, Xs, Xd in ((0, to1, self.X[0], self.X[1]), (1, to0, self.X[1], self.X[0])):
+                for src, dst, Xs, Xd in (
+                    (0, to1, self.X[0], self.X[1]),
+                    (1, to0, self.X[1], self.X[0]),
+                ):
                     for v in range(len(Xs)):
                         if dst[v] >= 0:
                             self.add([-tl, -Xs[v, j], Xd[dst[v], j]])
@@ -156,7 +170,9 @@ class EndFormula(ClauseBuilder):
                     for b in range(a + 1, 6):
                         self.add([-D[j, a], -D[j, b]])
         # model 1's direction is model 0's rotated by the piece's transform
-        rot_index = [next(r for r, R in enumerate(ROTATIONS) if np.array_equal(R, T.rot)) for T in self.Ts]
+        rot_index = [
+            next(r for r, R in enumerate(ROTATIONS) if np.array_equal(R, T.rot)) for T in self.Ts
+        ]
         for j in range(self.k - 1):
             for c, r in enumerate(rot_index):
                 for d in range(6):
@@ -195,12 +211,12 @@ class EndFormula(ClauseBuilder):
                         E[ax][a][b] = True
             step = np.zeros(3, dtype=np.int64)
             step[ax] = 1
-            below = self._label_at(f, vox - step)   # fixed piece under a remaining voxel
+            below = self._label_at(f, vox - step)  # fixed piece under a remaining voxel
             above = self._label_at(f, vox + step)
-            up = self._lookup(f, vox + step)         # remaining voxel above
+            up = self._lookup(f, vox + step)  # remaining voxel above
             for p in range(1, nf + 1):
-                us = np.flatnonzero(below == p)      # fixed p -> new j through these
-                vs = np.flatnonzero(above == p)      # new j -> fixed p
+                us = np.flatnonzero(below == p)  # fixed p -> new j through these
+                vs = np.flatnonzero(above == p)  # new j -> fixed p
                 for j in range(k):
                     for lits, (a, b) in ((X[us, j], (p - 1, nf + j)), (X[vs, j], (nf + j, p - 1))):
                         if len(lits):
@@ -242,6 +258,7 @@ class EndFormula(ClauseBuilder):
     def _generalized(self, f: int):
         from scipy.sparse import csr_matrix
         from scipy.sparse.csgraph import connected_components
+
         nf, k = self.nf, self.k
         n = nf + k
         for d1, d2 in DIR_PAIRS:
@@ -252,7 +269,9 @@ class EndFormula(ClauseBuilder):
                 for b in range(nf):
                     if a != b and U[(a, b)] is True:
                         const[a, b] = True
-            ncomp, comp = connected_components(csr_matrix(const), directed=True, connection="strong")
+            ncomp, comp = connected_components(
+                csr_matrix(const), directed=True, connection="strong"
+            )
             groups = [list(np.flatnonzero(comp == c)) for c in range(ncomp)] if nf else []
             groups += [[nf + j] for j in range(k)]
             nodes = list(range(len(groups)))
@@ -274,6 +293,7 @@ class EndFormula(ClauseBuilder):
                             self.add([-u] + lits)
                             cache[(i, j)] = u
                 return cache[(i, j)]
+
             self._reach(edge, nodes, len(groups) - 1, nodes)
             # implied, for propagation: each new piece is held along d1 or d2
             for j in range(k):
@@ -281,7 +301,6 @@ class EndFormula(ClauseBuilder):
                 ors = [self.G(d, a, b) for d in (d1, d2) for b in range(n) if b != a]
                 if True not in ors:
                     self.add([x for x in ors if x is not False])
-
 
     def _held(self, f: int):
         """Each new piece, alone, is blocked along all six directions (all but
@@ -347,13 +366,26 @@ def check_state(child: State, n_fixed: int) -> str:
     return ""
 
 
-def finish(state: State, k: int, *, lo: int, hi: int, notice, budget: int, max_conflicts: int,
-           improve_conflicts: int, deadline: float, transforms: int = 24, hold: bool = True) -> EndResult:
+def finish(
+    state: State,
+    k: int,
+    *,
+    lo: int,
+    hi: int,
+    notice,
+    budget: int,
+    max_conflicts: int,
+    improve_conflicts: int,
+    deadline: float,
+    transforms: int = 24,
+    hold: bool = True,
+) -> EndResult:
     """The last k pieces of `state` (see the module docstring). `budget`:
     noticeable deletions allowed, in quarters of N (NOTICE_STEPS). Raises
     EndTimeLimit when `deadline` (time.monotonic()) passes."""
     from pysat.card import ITotalizer
     from pysat.solvers import Solver
+
     if time.monotonic() > deadline:
         raise EndTimeLimit()
     R = (state.remain(0), state.remain(1))
@@ -369,7 +401,7 @@ def finish(state: State, k: int, *, lo: int, hi: int, notice, budget: int, max_c
     # keep the full chunk).
     chunk = CHUNK_CONFLICTS if len(f.clauses) <= BIG_FORMULA else CHUNK_CONFLICTS // 5
     tot = None
-    if f.cost_lits:   # rhs[b] is true when more than b quarters are deleted
+    if f.cost_lits:  # rhs[b] is true when more than b quarters are deleted
         tot = ITotalizer(lits=f.cost_lits, ubound=min(budget + 1, len(f.cost_lits)), top_id=f.top)
     s = Solver(name=SOLVER, bootstrap_with=f.clauses)
     try:
@@ -418,11 +450,12 @@ def finish(state: State, k: int, *, lo: int, hi: int, notice, budget: int, max_c
                 else:
                     lo_b = mid + 1
         if best is None:
-            return EndResult(None, "no puzzle with these alignments" if res is False else "conflict budget",
-                             used)
+            return EndResult(
+                None, "no puzzle with these alignments" if res is False else "conflict budget", used
+            )
         child = _model_state(state, f, best, notice)
         why = check_state(child, state.n)
-        if why:   # would be a bug in the encoding; never hand out such a puzzle
+        if why:  # would be a bug in the encoding; never hand out such a puzzle
             raise AssertionError(f"exact end game returned an invalid puzzle: {why}")
         return EndResult(child, "", used, best_cost)
     finally:

@@ -22,6 +22,7 @@ along all five directions other than d_i. The functions return the
 *required* blocking directions of R_i on P_i; the missing ones are those R_i
 does not block yet (section 5.3).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -33,9 +34,9 @@ ALL = frozenset(range(6))
 
 @dataclass(frozen=True)
 class Option:
-    partner: int            # P_t, or 0 for "immobilized by R_i only"
-    required: frozenset     # directions along which R_i must block P_i
-    missing: frozenset      # required minus those already blocked
+    partner: int  # P_t, or 0 for "immobilized by R_i only"
+    required: frozenset  # directions along which R_i must block P_i
+    missing: frozenset  # required minus those already blocked
 
 
 def r_blocks(G: np.ndarray, a: int, d: int, r: int) -> bool:

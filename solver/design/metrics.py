@@ -4,16 +4,18 @@ All grids are in voxel units. Compatibility, compactness and accessibility are
 recomputed on the remaining volumes R_i after each piece; noticeability comes
 from the voxelizer and is computed once.
 """
+
 from __future__ import annotations
 
 import numpy as np
 from scipy import ndimage
 
 from dissect.core.grid import ROTATIONS, boundary, neighbour_count, shift
+
 from .state import Transform
 
-
 # ------------------------------------------------------------ accessibility
+
 
 def accessibility(R: np.ndarray, alpha: float = 0.1, j: int = 3) -> np.ndarray:
     """A_j(v) of [SFCO12]: A_0 = number of face neighbours in R;
@@ -25,11 +27,12 @@ def accessibility(R: np.ndarray, alpha: float = 0.1, j: int = 3) -> np.ndarray:
         s = np.zeros_like(A)
         for d in range(6):
             s += shift(A, d)
-        A = (A + alpha ** level * s) * R
+        A = (A + alpha**level * s) * R
     return A
 
 
 # --------------------------------------------------------------- compactness
+
 
 def compactness(R: np.ndarray, original: np.ndarray, diag: float) -> np.ndarray:
     """C(v) = delta - min over v_b of dist(v, v_b), eq. (2), on the boundary
@@ -59,6 +62,7 @@ def _touches_removed(R: np.ndarray, original: np.ndarray) -> np.ndarray:
 
 
 # ------------------------------------------------------------- compatibility
+
 
 def principal_axes(pts: np.ndarray):
     """Centroid, eigenvalues (descending) and eigenvectors (columns) of the
@@ -91,7 +95,9 @@ def snapped_rotations(E0: np.ndarray, E1: np.ndarray) -> list[np.ndarray]:
     return out
 
 
-def overlap_counts(V0: np.ndarray, R1: np.ndarray, rot: np.ndarray, t0: np.ndarray, radius: int) -> tuple:
+def overlap_counts(
+    V0: np.ndarray, R1: np.ndarray, rot: np.ndarray, t0: np.ndarray, radius: int
+) -> tuple:
     """Overlap |T(R0) & R1| for T = (rot, t0 + delta), all delta in
     [-radius, radius]^3. Returns (best count, best translation)."""
     W = V0 @ rot.T + t0
@@ -101,7 +107,7 @@ def overlap_counts(V0: np.ndarray, R1: np.ndarray, rot: np.ndarray, t0: np.ndarr
     best, best_t = -1, t0
     # chunk over deltas to bound memory
     for i in range(0, len(deltas), 64):
-        P = W[None, :, :] + deltas[i:i + 64, None, :]
+        P = W[None, :, :] + deltas[i : i + 64, None, :]
         ok = np.all((P >= 0) & (P < dims), axis=-1)
         hit = np.zeros(ok.shape, dtype=bool)
         q = P[ok]
@@ -113,8 +119,13 @@ def overlap_counts(V0: np.ndarray, R1: np.ndarray, rot: np.ndarray, t0: np.ndarr
     return best, best_t
 
 
-def best_overlap(R0: np.ndarray, R1: np.ndarray, all_rotations: bool = True, radius: int = 2,
-                 extra: list[np.ndarray] | None = None) -> tuple[Transform, int]:
+def best_overlap(
+    R0: np.ndarray,
+    R1: np.ndarray,
+    all_rotations: bool = True,
+    radius: int = 2,
+    extra: list[np.ndarray] | None = None,
+) -> tuple[Transform, int]:
     """The largest overlap of two voxel sets (section 5.1): centroids and
     principal axes aligned and snapped to proper axis rotations (all 24 when
     `all_rotations`), then small axis-aligned translations (+-radius voxels).
@@ -135,7 +146,9 @@ def best_overlap(R0: np.ndarray, R1: np.ndarray, all_rotations: bool = True, rad
     return best[1], best[0]
 
 
-def overlap_candidates(R0: np.ndarray, R1: np.ndarray, k: int = 3, radius: int = 2) -> list[tuple[Transform, int]]:
+def overlap_candidates(
+    R0: np.ndarray, R1: np.ndarray, k: int = 3, radius: int = 2
+) -> list[tuple[Transform, int]]:
     """The k best distinct alignments (one per rotation) by overlap count."""
     V0, V1 = np.argwhere(R0), np.argwhere(R1)
     c0 = V0.mean(0)
@@ -165,6 +178,7 @@ def compatibility(R0: np.ndarray, R1: np.ndarray, T: Transform) -> tuple[np.ndar
     """O(v) = 1 / (1 + exp(SDF(v))), eq. (1), in each model, where SDF is the
     signed distance to the boundary of the overlap of the aligned models."""
     from .state import gather
+
     V0 = np.argwhere(R0)
     in1 = gather(R1, T.fwd(V0), False)
     ov0 = np.zeros(R0.shape, bool)
@@ -181,6 +195,7 @@ def compatibility(R0: np.ndarray, R1: np.ndarray, T: Transform) -> tuple[np.ndar
 
 
 # ----------------------------------------------------------------- seeding
+
 
 def seed_suitability(R: np.ndarray, O: np.ndarray, A: np.ndarray, gamma: float = 3.0) -> np.ndarray:
     """S(v) = 1 / (O(v) A(v)^gamma_A), eq. (3), on the boundary voxels of R (0 elsewhere)."""

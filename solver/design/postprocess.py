@@ -18,6 +18,7 @@ order, and every form must stay generalized interlocking; otherwise the change
 is undone. Each voxel gets up to `post_tries` attempts; passes repeat until a
 pass restores nothing (N_after / N_before = 1).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -26,6 +27,7 @@ import numpy as np
 
 from dissect.core.blocking import blocking_graphs, gi_fast
 from dissect.core.grid import DIR_VECTORS, ahead, is_connected
+
 from .params import PostParams
 from .state import DELETED, EMPTY, Inputs, State
 
@@ -70,7 +72,7 @@ class FormChecks:
     def __init__(self, state: State, inp: Inputs, size_m: tuple[float, float]):
         self.inp, self.size_m = inp, size_m
         self.m = len(state.pieces)
-        self.order = [p.id for p in state.pieces]   # disassembly: P_1 .. P_n, last stays
+        self.order = [p.id for p in state.pieces]  # disassembly: P_1 .. P_n, last stays
         self.dirs = {p.id: p.dirs for p in state.pieces}
 
     def ok(self, state: State, touched: set[int]) -> bool:
@@ -94,8 +96,16 @@ class FormChecks:
         return True
 
 
-def _add_back(state: State, inp: Inputs, k: int, v: np.ndarray, rng, depth: int, allow_added: bool,
-              touched: set[int]) -> bool:
+def _add_back(
+    state: State,
+    inp: Inputs,
+    k: int,
+    v: np.ndarray,
+    rng,
+    depth: int,
+    allow_added: bool,
+    touched: set[int],
+) -> bool:
     """Try to restore deleted voxel v of form k (in place). False if impossible."""
     lab = state.lab[k]
     nbrs = []
@@ -136,11 +146,19 @@ def _hole_score(state: State, inp: Inputs) -> float:
     return float(sum(inp.notice[k][deleted_boundary(state, inp, k)].sum() for k in (0, 1)))
 
 
-def postprocess(state: State, inp: Inputs, params: PostParams, rng: np.random.Generator, *,
-                size_m: tuple[float, float], deadline=None) -> tuple[State, PostStats]:
+def postprocess(
+    state: State,
+    inp: Inputs,
+    params: PostParams,
+    rng: np.random.Generator,
+    *,
+    size_m: tuple[float, float],
+    deadline=None,
+) -> tuple[State, PostStats]:
     """Returns the improved state and statistics (N_before / N_after per form).
     size_m: the pieces' size bounds in units of M (the tree's size_min_m, size_max_m)."""
     import time
+
     checks = FormChecks(state, inp, size_m)
     score = _hole_score(state, inp)
     before = tuple(int(deleted_boundary(state, inp, k).sum()) for k in (0, 1))
@@ -167,7 +185,9 @@ def postprocess(state: State, inp: Inputs, params: PostParams, rng: np.random.Ge
                 attempts += 1
                 trial = state.copy()
                 touched: set[int] = set()
-                if not _add_back(trial, inp, k, np.array(v), rng, params.post_depth, params.allow_added, touched):
+                if not _add_back(
+                    trial, inp, k, np.array(v), rng, params.post_depth, params.allow_added, touched
+                ):
                     continue
                 # a chain may swap one hole for another: keep only real gains
                 new_score = _hole_score(trial, inp)

@@ -1,25 +1,38 @@
 """Running a design and writing its outputs (used by `design` and `build`)."""
+
 from __future__ import annotations
 
 import numpy as np
 
 from dissect.core.io import write_json_atomic
 from dissect.core.progress import Progress, warn
+from dissect.render.preview import form_image
+from dissect.solver.outputs import write_run
+from dissect.solver.voxelize import form_names, voxelize_pair
 
 from .designer import DesignResult, check_request, design_models
 from .params import Params
-from dissect.solver.outputs import write_run
-from dissect.render.preview import form_image
 from .state import DELETED
-from dissect.solver.voxelize import form_names, voxelize_pair
 
 
-def run_design(mesh_a, mesh_b, params: Params, *, resolution: int, up_a: str, up_b: str,
-               voxel_size_mm: float, out_dir, quiet: bool = False, progress=None) -> DesignResult:
+def run_design(
+    mesh_a,
+    mesh_b,
+    params: Params,
+    *,
+    resolution: int,
+    up_a: str,
+    up_b: str,
+    voxel_size_mm: float,
+    out_dir,
+    quiet: bool = False,
+    progress=None,
+) -> DesignResult:
     """Voxelize, design and write DIR/puzzle.json, report.json and previews
     (or DIR/partial/ on failure). Raises InputError for bad input."""
-    a, b, vparams = voxelize_pair(mesh_a, mesh_b, resolution, up_a=up_a, up_b=up_b,
-                                names=tuple(form_names(mesh_a, mesh_b)))
+    a, b, vparams = voxelize_pair(
+        mesh_a, mesh_b, resolution, up_a=up_a, up_b=up_b, names=tuple(form_names(mesh_a, mesh_b))
+    )
     for m in (a, b):
         for w in m.mesh.warnings:
             warn(w)
@@ -31,14 +44,29 @@ def run_design(mesh_a, mesh_b, params: Params, *, resolution: int, up_a: str, up
         if progress:
             progress(depth, params.pieces, f"{depth} of {params.pieces} pieces")
 
-    res = design_models(a, b, params, voxel_size_mm=voxel_size_mm, progress=on_progress,
-                        extra_meta={"voxelization": {k: v for k, v in vparams.items() if k != "count_search"},
-                         "meshes": [str(mesh_a), str(mesh_b)], "resolution": resolution,
-                         "up": [up_a, up_b]})
+    res = design_models(
+        a,
+        b,
+        params,
+        voxel_size_mm=voxel_size_mm,
+        progress=on_progress,
+        extra_meta={
+            "voxelization": {k: v for k, v in vparams.items() if k != "count_search"},
+            "meshes": [str(mesh_a), str(mesh_b)],
+            "resolution": resolution,
+            "up": [up_a, up_b],
+        },
+    )
     bar.close("done" if res.puzzle is not None else "failed")
     res.report["voxelization"] = vparams
-    write_run(out_dir, res.puzzle, res.report,
-              None if res.partial is None else lambda part: _write_partial(res.partial, (a, b), part, params.pieces))
+    write_run(
+        out_dir,
+        res.puzzle,
+        res.report,
+        None
+        if res.partial is None
+        else lambda part: _write_partial(res.partial, (a, b), part, params.pieces),
+    )
     return res
 
 
@@ -50,11 +78,31 @@ def _write_partial(state, models, part, m: int) -> None:
         lab = state.lab[k]
         g = np.where(lab > 0, lab, 0)
         g[lab == 0] = m + 1
-        forms.append({"name": model.name, "dims": list(g.shape), "labels": g.ravel().tolist(),
-                      "remaining_label": m + 1, "deleted": int((lab == DELETED).sum())})
+        forms.append(
+            {
+                "name": model.name,
+                "dims": list(g.shape),
+                "labels": g.ravel().tolist(),
+                "remaining_label": m + 1,
+                "deleted": int((lab == DELETED).sum()),
+            }
+        )
         form_image(g, grey_label=m + 1).save(part / f"{model.name}.png")
-    write_json_atomic(part / "partial.json", {
-        "format": "steady-dissection-partial", "pieces_done": state.n, "pieces_wanted": m,
-        "pieces": [{"id": r.id, "rotation": r.T.rot.tolist(), "translation": r.T.t.tolist(),
-                    "directions": [int(d) for d in r.dirs]} for r in state.pieces],
-        "forms": forms})
+    write_json_atomic(
+        part / "partial.json",
+        {
+            "format": "steady-dissection-partial",
+            "pieces_done": state.n,
+            "pieces_wanted": m,
+            "pieces": [
+                {
+                    "id": r.id,
+                    "rotation": r.T.rot.tolist(),
+                    "translation": r.T.t.tolist(),
+                    "directions": [int(d) for d in r.dirs],
+                }
+                for r in state.pieces
+            ],
+            "forms": forms,
+        },
+    )

@@ -12,6 +12,7 @@ the next sibling of its parent. After n = m - 1 pieces the last piece R_n is
 the set of corresponding voxels of R_n^1 and R_n^2 (the largest overlap),
 the rest is deleted, and it is checked like the others.
 """
+
 from __future__ import annotations
 
 import time
@@ -21,11 +22,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dissect.core.blocking import blocking_graphs, gi_fast, removable
+from dissect.core.grid import ahead, is_connected, shift
+
+from .alignments import candidate_transforms
 from .cocleaning import coclean, deleted_notice
 from .coexpanding import Build, coexpand
 from .coseeding import candidates, column_tables, pair_seeds, rank_pairs, region_seeds
-from dissect.core.grid import ahead, is_connected, shift
-from .alignments import candidate_transforms
 from .metrics import accessibility, best_overlap, compactness, compatibility, seed_suitability
 from .params import Params
 from .stabilize import stabilize
@@ -57,19 +59,23 @@ class Stats:
     depth_valid: Counter = field(default_factory=Counter)
 
     def to_dict(self) -> dict:
-        return {"nodes_expanded": self.nodes, "candidates_generated": self.candidates,
-                "candidates_valid": self.accepted, "backtracks": self.backtracks,
-                "rejected": dict(sorted(self.rejected.items())),
-                "last_piece_attempts": self.final_attempts,
-                "endgame_attempts": self.endgame_attempts,
-                "exact_end_attempts": self.exact_end_attempts,
-                "exact_end_conflicts": self.exact_end_conflicts,
-                "coblocking_structures": self.coblocking_structures,
-                "region_candidates": self.region_candidates,
-                "region_valid": self.region_valid,
-                "seconds_by_step": {k: round(v, 3) for k, v in sorted(self.seconds.items())},
-                "nodes_by_depth": dict(sorted(self.depth_nodes.items())),
-                "valid_by_depth": dict(sorted(self.depth_valid.items()))}
+        return {
+            "nodes_expanded": self.nodes,
+            "candidates_generated": self.candidates,
+            "candidates_valid": self.accepted,
+            "backtracks": self.backtracks,
+            "rejected": dict(sorted(self.rejected.items())),
+            "last_piece_attempts": self.final_attempts,
+            "endgame_attempts": self.endgame_attempts,
+            "exact_end_attempts": self.exact_end_attempts,
+            "exact_end_conflicts": self.exact_end_conflicts,
+            "coblocking_structures": self.coblocking_structures,
+            "region_candidates": self.region_candidates,
+            "region_valid": self.region_valid,
+            "seconds_by_step": {k: round(v, 3) for k, v in sorted(self.seconds.items())},
+            "nodes_by_depth": dict(sorted(self.depth_nodes.items())),
+            "valid_by_depth": dict(sorted(self.depth_valid.items())),
+        }
 
 
 @dataclass
@@ -100,8 +106,13 @@ def node_metrics(state: State, inp: Inputs, params: Params):
     A = tuple(accessibility(r, mp.access_alpha, mp.access_j) for r in R)
     if state.align is None or mp.realign:
         extra = [state.align.rot] if state.align is not None else None
-        T, _ = best_overlap(R[0], R[1], all_rotations=state.align is None, radius=mp.overlap_radius_voxels,
-                            extra=extra)
+        T, _ = best_overlap(
+            R[0],
+            R[1],
+            all_rotations=state.align is None,
+            radius=mp.overlap_radius_voxels,
+            extra=extra,
+        )
         state.align = T
     T = state.align
     O = compatibility(R[0], R[1], T)
@@ -156,6 +167,7 @@ def validate(state: State, build: Build, inp: Inputs, params: Params) -> tuple[b
                 return False, "blocking voxels deleted"
         if tp.exact_gi:
             from .stabilize import assembly_labels
+
             g, ii, r = assembly_labels(state, build, k)
             G = blocking_graphs(g, r)
             if not gi_fast(G, range(1, r + 1)):
@@ -220,8 +232,14 @@ def expand_target(state: State, inp: Inputs, params: Params) -> float:
     return float(np.clip(ep.balance_fraction * Mi, tp.size_min_m * inp.M, tp.size_max_m * inp.M))
 
 
-def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, stats: Stats,
-           deadline: float) -> list[Child]:
+def expand(
+    state: State,
+    inp: Inputs,
+    params: Params,
+    rng: np.random.Generator,
+    stats: Stats,
+    deadline: float,
+) -> list[Child]:
     """Candidates for the next piece, valid ones ranked by F (at most K)."""
     sp, tp = params.seeding, params.tree
     stats.nodes += 1
@@ -262,7 +280,9 @@ def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, 
         with _Timer(stats, "coseeding"):
             # room for a whole piece, since co-expansion stays inside the region
             room = min_piece(inp, params)
-            Ts = candidate_transforms(R[0], R[1], room, sp.region_per_rotation, 24 * sp.region_per_rotation)
+            Ts = candidate_transforms(
+                R[0], R[1], room, sp.region_per_rotation, 24 * sp.region_per_rotation
+            )
             tabs = tables if tables is not None else column_tables(R, inp.notice)
             rs = region_seeds(R, tabs, S[0], room, sp.region_seeds, Ts)
         stats.region_candidates += len(rs)
@@ -283,7 +303,9 @@ def expand(state: State, inp: Inputs, params: Params, rng: np.random.Generator, 
                 # batch (fresh co-expansion draws) reuses its seeds
                 seeds = memo.get(rank) if sp.transform_rule == "free" else None
                 if seeds is None:
-                    seeds = pair_seeds(c0[i], c1[j], score, rank, rng, sp.transform_rule, R, tables, cap=cap)
+                    seeds = pair_seeds(
+                        c0[i], c1[j], score, rank, rng, sp.transform_rule, R, tables, cap=cap
+                    )
                     memo[rank] = seeds
             attempt(seeds)
         if len(out) >= tp.min_children:
@@ -302,8 +324,17 @@ def _candidate(state, inp, params, rng, stats, R, ao, O, seed, seen) -> Child | 
     stats.candidates += 1
     with _Timer(stats, "coexpanding"):
         build = Build.start(R, seed.T, seed.dirs, seed.voxels[0])
-        coexpand(build, ao, inp.notice, expand_target(state, inp, params), ep.omega, rng,
-                 notice_budget=budget, guard=ep.guard_fragments, allow=seed.region)
+        coexpand(
+            build,
+            ao,
+            inp.notice,
+            expand_target(state, inp, params),
+            ep.omega,
+            rng,
+            notice_budget=budget,
+            guard=ep.guard_fragments,
+            allow=seed.region,
+        )
     if build.size < tp.size_min_m * inp.M * ep.early_abort:
         # our extension: a piece that stalled far below the minimum size is
         # dropped before the (costlier) cleaning and stabilization
@@ -342,6 +373,7 @@ def _trim(q: np.ndarray, keep_first: np.ndarray, removable: np.ndarray, target: 
     |q| <= target. Used to cut the last piece down to size by deleting
     unnoticeable (internal) voxels only."""
     from scipy import ndimage
+
     q = q.copy()
     depth = ndimage.distance_transform_edt(~keep_first) if keep_first.any() else np.zeros(q.shape)
     order = np.argwhere(q & removable)
@@ -362,16 +394,21 @@ def last_piece(state: State, inp: Inputs, params: Params, stats: Stats) -> State
     larger than 1.4 M, unnoticeable voxels away from the other pieces are
     deleted until it fits (our extension; the paper deletes interior voxels
     freely elsewhere, but has no rule for an oversized last piece)."""
-    from .metrics import overlap_candidates
-    from dissect.core.grid import FACE6
     from scipy import ndimage
+
+    from dissect.core.grid import FACE6
+
+    from .metrics import overlap_candidates
+
     lp, tp = params.last, params.tree
     stats.final_attempts += 1
     R = (state.remain(0), state.remain(1))
     i = state.n + 1
     M = inp.M
     why = "size"
-    for T, _ in overlap_candidates(R[0], R[1], lp.last_alignments, params.metrics.overlap_radius_voxels + 1):
+    for T, _ in overlap_candidates(
+        R[0], R[1], lp.last_alignments, params.metrics.overlap_radius_voxels + 1
+    ):
         V0 = np.argwhere(R[0])
         corr = gather(R[1], T.fwd(V0), False)
         q = np.zeros(R[0].shape, bool)
@@ -394,8 +431,9 @@ def last_piece(state: State, inp: Inputs, params: Params, stats: Stats) -> State
             continue
         p1 = np.zeros(R[1].shape, bool)
         p1[tuple(T.fwd(np.argwhere(q)).T)] = True
-        build = Build(T, (0, 0), [np.zeros_like(R[0]), np.zeros_like(R[1])], [q, p1],
-                      [R[0] & ~q, R[1] & ~p1])
+        build = Build(
+            T, (0, 0), [np.zeros_like(R[0]), np.zeros_like(R[1])], [q, p1], [R[0] & ~q, R[1] & ~p1]
+        )
         if deleted_notice(build, inp.notice) >= lp.last_notice_m * M:
             why = "deleted noticeability"
             continue
@@ -427,7 +465,9 @@ def last_piece(state: State, inp: Inputs, params: Params, stats: Stats) -> State
 def _overlap_part(A0: np.ndarray, A1: np.ndarray, T: Transform) -> np.ndarray:
     """Largest face-connected component of A0 & T^-1(A1), in model-0 coordinates."""
     from scipy import ndimage
+
     from dissect.core.grid import FACE6
+
     V = np.argwhere(A0)
     q = np.zeros(A0.shape, bool)
     if len(V):
@@ -448,6 +488,7 @@ def endgame(state: State, inp: Inputs, params: Params, stats: Stats) -> State | 
     both models, everything else is deleted (unnoticeable voxels only, within
     the alpha budget), and both forms must be generalized interlocking."""
     from .metrics import overlap_candidates
+
     lp, tp = params.last, params.tree
     radius = params.metrics.overlap_radius_voxels + 1
     stats.endgame_attempts += 1
@@ -477,10 +518,18 @@ def endgame(state: State, inp: Inputs, params: Params, stats: Stats) -> State | 
             if q0.sum() > hi:
                 pts = np.argwhere(q0)
                 quiet = np.zeros(q0.shape, bool)
-                quiet[tuple(pts[(inp.notice[0][tuple(pts.T)] == 0) &
-                                (gather(inp.notice[1], T_last.fwd(pts), 1.0) == 0)].T)] = True
+                quiet[
+                    tuple(
+                        pts[
+                            (inp.notice[0][tuple(pts.T)] == 0)
+                            & (gather(inp.notice[1], T_last.fwd(pts), 1.0) == 0)
+                        ].T
+                    )
+                ] = True
                 from scipy import ndimage
+
                 from dissect.core.grid import FACE6
+
                 near = ndimage.binary_dilation((state.lab[0] > 0) | p0, FACE6)
                 qq0 = _trim(q0, near & q0, quiet & ~near, int(hi))
                 if qq0.sum() > hi:
@@ -504,7 +553,9 @@ def endgame(state: State, inp: Inputs, params: Params, stats: Stats) -> State | 
                     child.lab[k][dl] = DELETED
                     after = blocked_directions(child.lab[k], j)
                     g = np.where(child.lab[k] > 0, child.lab[k], 0)
-                    if (before[1:i] & ~after[1:i]).any() or not gi_fast(blocking_graphs(g, j), range(1, j + 1)):
+                    if (before[1:i] & ~after[1:i]).any() or not gi_fast(
+                        blocking_graphs(g, j), range(1, j + 1)
+                    ):
                         ok = False
                         break
                 if ok:
@@ -521,11 +572,18 @@ def _rng_for(params: Params, path) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=tuple(path)))
 
 
-def exact_end(child: State, inp: Inputs, params: Params, stats: Stats, deadline: float,
-              best: State | None = None) -> State | None:
+def exact_end(
+    child: State,
+    inp: Inputs,
+    params: Params,
+    stats: Stats,
+    deadline: float,
+    best: State | None = None,
+) -> State | None:
     """The last m - n pieces by the exact search of solver.endgame_exact.
     Raises TimeLimit(best) when the deadline passes."""
     from .endgame import EndTimeLimit, finish
+
     lp = params.last
     k = inp.m - child.n
     if max(int(child.remain(0).sum()), int(child.remain(1).sum())) > lp.exact_end_voxels:
@@ -536,10 +594,19 @@ def exact_end(child: State, inp: Inputs, params: Params, stats: Stats, deadline:
     stats.exact_end_attempts += 1
     t = time.perf_counter()
     try:
-        r = finish(child, k, lo=min_piece(inp, params), hi=int(params.tree.size_max_m * inp.M),
-                   notice=inp.notice, budget=int(lp.exact_end_notice_m * inp.M * 4),
-                   max_conflicts=lp.exact_end_conflicts, improve_conflicts=lp.exact_end_improve,
-                   deadline=deadline, transforms=lp.exact_end_transforms, hold=lp.exact_hold)
+        r = finish(
+            child,
+            k,
+            lo=min_piece(inp, params),
+            hi=int(params.tree.size_max_m * inp.M),
+            notice=inp.notice,
+            budget=int(lp.exact_end_notice_m * inp.M * 4),
+            max_conflicts=lp.exact_end_conflicts,
+            improve_conflicts=lp.exact_end_improve,
+            deadline=deadline,
+            transforms=lp.exact_end_transforms,
+            hold=lp.exact_hold,
+        )
     except EndTimeLimit:
         raise TimeLimit(best)
     finally:
@@ -617,9 +684,15 @@ class NoSolution(Exception):
 
 def make_inputs(occ0, occ1, notice0, notice1, m: int) -> Inputs:
     from dissect.core.grid import boundary
+
     occ = (occ0.astype(bool), occ1.astype(bool))
     M = float(occ[0].sum()) / m
     diag = tuple(float(np.linalg.norm(o.shape)) for o in occ)
-    return Inputs(occ, (notice0.astype(float), notice1.astype(float)), m, M, diag,
-                  (boundary(occ[0]), boundary(occ[1])))
-
+    return Inputs(
+        occ,
+        (notice0.astype(float), notice1.astype(float)),
+        m,
+        M,
+        diag,
+        (boundary(occ[0]), boundary(occ[1])),
+    )

@@ -20,6 +20,7 @@ R_i on P_i is chosen, and a co-blocking structure is added to P_i:
 The check is repeated (the structure changes the blocking relations) a few
 times before the candidate is given up.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -28,11 +29,11 @@ import numpy as np
 from scipy import ndimage
 
 from dissect.core.blocking import blocking_graphs
+from dissect.core.grid import DIR_VECTORS, FACE6, ahead, shift
 
-from .params import StabilizeParams
 from .coexpanding import Build
 from .formal_model import Option, best_option
-from dissect.core.grid import DIR_VECTORS, FACE6, ahead, shift
+from .params import StabilizeParams
 from .state import State, column_cost, columns, gather
 
 
@@ -102,14 +103,25 @@ def _path(dist: np.ndarray, target: np.ndarray, rng: np.random.Generator) -> lis
     cur = target
     while dist[tuple(cur)] > 1:
         nxt = [cur + v for v in DIR_VECTORS]
-        nxt = [q for q in nxt if np.all(q >= 0) and np.all(q < dist.shape) and dist[tuple(q)] == dist[tuple(cur)] - 1]
+        nxt = [
+            q
+            for q in nxt
+            if np.all(q >= 0) and np.all(q < dist.shape) and dist[tuple(q)] == dist[tuple(cur)] - 1
+        ]
         cur = nxt[int(rng.integers(len(nxt)))]
         path.append(cur)
     return path[::-1]
 
 
-def coblocking(build: Build, missing: tuple, ao: tuple, notice: tuple, params: StabilizeParams,
-               omega: float, rng) -> Build | None:
+def coblocking(
+    build: Build,
+    missing: tuple,
+    ao: tuple,
+    notice: tuple,
+    params: StabilizeParams,
+    omega: float,
+    rng,
+) -> Build | None:
     """The least-E co-blocking structure for the missing directions of both
     models, applied to a copy of `build` (None when no structure is found)."""
     T = build.T
@@ -168,8 +180,9 @@ def coblocking(build: Build, missing: tuple, ao: tuple, notice: tuple, params: S
     return best
 
 
-def stabilize(state: State, build: Build, ao: tuple, notice: tuple, params: StabilizeParams, omega: float,
-              rng) -> tuple[Build, StabilizeResult]:
+def stabilize(
+    state: State, build: Build, ao: tuple, notice: tuple, params: StabilizeParams, omega: float, rng
+) -> tuple[Build, StabilizeResult]:
     """Make P_i satisfy the formal model in both models (section 5.3); omega
     weighs the structures' E (eq. 5) as in co-expanding."""
     added = 0
@@ -184,4 +197,6 @@ def stabilize(state: State, build: Build, ao: tuple, notice: tuple, params: Stab
         added += 1
     o0, o1, _ = analyse(state, build)
     ok = not o0.missing and not o1.missing
-    return build, StabilizeResult(ok, (o0, o1), added, "" if ok else "still missing blocking directions")
+    return build, StabilizeResult(
+        ok, (o0, o1), added, "" if ok else "still missing blocking directions"
+    )

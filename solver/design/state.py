@@ -10,6 +10,7 @@ A piece P_j maps model 0 to model 1 by a proper axis rotation plus an integer
 translation: p1 = rot @ p0 + t (Transform). Directions are indices into
 grid.DIR_NAMES; piece j moves out of model k along dirs[k].
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -25,6 +26,7 @@ DELETED = -2
 @dataclass(frozen=True)
 class Transform:
     """Model-0 voxel coordinates -> model-1 voxel coordinates: p1 = rot @ p0 + t."""
+
     rot: np.ndarray
     t: np.ndarray
 
@@ -45,33 +47,36 @@ class Transform:
 class PieceRecord:
     id: int
     T: Transform
-    dirs: tuple[int, int]           # extraction direction in model 0 and model 1
+    dirs: tuple[int, int]  # extraction direction in model 0 and model 1
     partners: tuple[int, int] = (0, 0)  # P_t per model (0: immobilized by R_i only)
 
 
 @dataclass
 class Inputs:
     """What does not change during the search."""
-    occ: tuple[np.ndarray, np.ndarray]        # original models (bool)
-    notice: tuple[np.ndarray, np.ndarray]     # N(v), section 5.1
-    m: int                                    # number of pieces wanted
-    M: float                                  # desired voxels per piece
-    diag: tuple[float, float]                 # bounding-box diagonals (voxels)
-    boundary: tuple[np.ndarray, np.ndarray]   # boundary voxels of the originals
+
+    occ: tuple[np.ndarray, np.ndarray]  # original models (bool)
+    notice: tuple[np.ndarray, np.ndarray]  # N(v), section 5.1
+    m: int  # number of pieces wanted
+    M: float  # desired voxels per piece
+    diag: tuple[float, float]  # bounding-box diagonals (voxels)
+    boundary: tuple[np.ndarray, np.ndarray]  # boundary voxels of the originals
 
 
 @dataclass
 class State:
-    lab: list[np.ndarray]                     # two int16 label grids
+    lab: list[np.ndarray]  # two int16 label grids
     pieces: list[PieceRecord] = field(default_factory=list)
-    deleted_notice: float = 0.0               # total N of deleted boundary voxels so far
-    align: Transform | None = None            # overlap alignment of R^1, R^2 (metrics, 5.1)
+    deleted_notice: float = 0.0  # total N of deleted boundary voxels so far
+    align: Transform | None = None  # overlap alignment of R^1, R^2 (metrics, 5.1)
 
     def remain(self, k: int) -> np.ndarray:
         return self.lab[k] == 0
 
     def copy(self) -> "State":
-        return State([g.copy() for g in self.lab], list(self.pieces), self.deleted_notice, self.align)
+        return State(
+            [g.copy() for g in self.lab], list(self.pieces), self.deleted_notice, self.align
+        )
 
     @property
     def n(self) -> int:
@@ -108,11 +113,12 @@ class Columns:
     remaining volume of model 0/1. The piece takes the run k < L where both
     are; every remaining voxel further along (k >= L) in either model would
     block the piece and is deleted (the paper's ||U2|| - ||U1|| deletions)."""
-    pts0: np.ndarray   # (n, K, 3)
-    pts1: np.ndarray   # (n, K, 3)
-    take: np.ndarray   # (n, K) bool: becomes part of the piece
-    del0: np.ndarray   # (n, K) bool: deleted from model 0
-    del1: np.ndarray   # (n, K) bool: deleted from model 1
+
+    pts0: np.ndarray  # (n, K, 3)
+    pts1: np.ndarray  # (n, K, 3)
+    take: np.ndarray  # (n, K) bool: becomes part of the piece
+    del0: np.ndarray  # (n, K) bool: deleted from model 0
+    del1: np.ndarray  # (n, K) bool: deleted from model 1
     a: np.ndarray
     b: np.ndarray
 
@@ -132,13 +138,17 @@ def columns(r0: np.ndarray, r1: np.ndarray, T: Transform, starts: np.ndarray, d0
     return Columns(pts0, pts1, take, a & ~take, b & ~take, a, b)
 
 
-def column_cost(col: Columns, ao0: np.ndarray, ao1: np.ndarray, n0: np.ndarray, n1: np.ndarray,
-                omega: float) -> np.ndarray:
+def column_cost(
+    col: Columns, ao0: np.ndarray, ao1: np.ndarray, n0: np.ndarray, n1: np.ndarray, omega: float
+) -> np.ndarray:
     """E(u1, u2) of eq. (5) per column: sum of A(u)O(u) over the remaining
     voxels of both columns (U^1, U^2), plus omega * (number deleted) * N(u')
     where u' is the far end of the column that loses voxels."""
     e = (gather(ao0, col.pts0, 0.0) * col.a).sum(1) + (gather(ao1, col.pts1, 0.0) * col.b).sum(1)
-    for dl, present, pts, notice in ((col.del0, col.a, col.pts0, n0), (col.del1, col.b, col.pts1, n1)):
+    for dl, present, pts, notice in (
+        (col.del0, col.a, col.pts0, n0),
+        (col.del1, col.b, col.pts1, n1),
+    ):
         cnt = dl.sum(1)
         has = cnt > 0
         if has.any():

@@ -54,6 +54,7 @@ is found, never which one. The seed numbers the voxels (a permutation drawn
 by a numpy Generator), which changes the solver's path, so seeds give
 different puzzles.
 """
+
 from __future__ import annotations
 
 import time
@@ -62,7 +63,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
-from dissect.core.blocking import DIR_PAIRS, blocking_graphs, interlocking_key, is_generalized_interlocking
+from dissect.core.blocking import (
+    DIR_PAIRS,
+    blocking_graphs,
+    interlocking_key,
+    is_generalized_interlocking,
+)
 from dissect.core.grid import DIR_VECTORS, FACE6
 
 from ..sat import CHUNK_CONFLICTS, SOLVER, ClauseBuilder, spent_conflicts
@@ -96,26 +102,43 @@ class ExactStats:
     clauses: int = 0
     conflicts: int = 0
     solver_calls: int = 0
-    models: int = 0            # satisfying assignments examined (1 unless cuts were needed)
-    cuts: int = 0              # connectivity cuts added (the encoding should make this 0)
-    portfolio: int = 1         # solvers taking turns
+    models: int = 0  # satisfying assignments examined (1 unless cuts were needed)
+    cuts: int = 0  # connectivity cuts added (the encoding should make this 0)
+    portfolio: int = 1  # solvers taking turns
     winner: int | None = None  # which of them found the puzzle
     seconds: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        return {"solver": SOLVER, "variables": self.variables, "clauses": self.clauses,
-                "conflicts": self.conflicts, "solver_calls": self.solver_calls, "models": self.models,
-                "cuts": self.cuts, "portfolio": self.portfolio, "winner": self.winner, "seconds": {k: round(v, 3) for k, v in sorted(self.seconds.items())}}
+        return {
+            "solver": SOLVER,
+            "variables": self.variables,
+            "clauses": self.clauses,
+            "conflicts": self.conflicts,
+            "solver_calls": self.solver_calls,
+            "models": self.models,
+            "cuts": self.cuts,
+            "portfolio": self.portfolio,
+            "winner": self.winner,
+            "seconds": {k: round(v, 3) for k, v in sorted(self.seconds.items())},
+        }
 
 
 class _Formula(ClauseBuilder):
     """Variables and clauses of one request; see the module docstring."""
 
-    def __init__(self, occ: np.ndarray, m: int, lo: int, hi: int, model: str, first_dirs,
-                 order: np.ndarray | None = None):
+    def __init__(
+        self,
+        occ: np.ndarray,
+        m: int,
+        lo: int,
+        hi: int,
+        model: str,
+        first_dirs,
+        order: np.ndarray | None = None,
+    ):
         self.occ = occ
         self.vox = np.argwhere(occ)
-        if order is not None:   # the seed's numbering of the voxels
+        if order is not None:  # the seed's numbering of the voxels
             self.vox = self.vox[order]
         self.N = len(self.vox)
         self.idx = np.full(occ.shape, -1, dtype=np.int64)
@@ -235,6 +258,7 @@ class _Formula(ClauseBuilder):
                     self.add([-u, self.G(d1, i, j), self.G(d2, i, j)])
                     union[(i, j)] = u
                 return int(union[(i, j)])
+
             self._reach(edge, nodes, m - 1, nodes)
         # implied (every piece is held along five directions), stated for propagation
         for a in nodes:
@@ -270,6 +294,7 @@ class _Formula(ClauseBuilder):
 def shape_symmetries(occ: np.ndarray) -> list[np.ndarray]:
     """The proper axis rotations that map the (cropped) shape onto itself."""
     from dissect.core.grid import ROTATIONS
+
     pts = np.argwhere(occ)
     key = set(map(tuple, (pts - pts.min(0)).tolist()))
     out = []
@@ -281,11 +306,12 @@ def shape_symmetries(occ: np.ndarray) -> list[np.ndarray]:
     return out
 
 
-_PREFER = (4, 0, 2, 5, 1, 3)   # +z first: on a cube the key lifts out upwards
+_PREFER = (4, 0, 2, 5, 1, 3)  # +z first: on a cube the key lifts out upwards
 
 
 def _orbit_representatives(group: list[np.ndarray]) -> list[int]:
     from dissect.core.grid import rotate_direction
+
     seen, out = set(), []
     for d in _PREFER:
         if d not in seen:
@@ -300,6 +326,7 @@ def first_directions(occ: np.ndarray) -> dict[int, list[int]]:
     rotations that preserve the shape, and d2 one per orbit under those of
     them that also fix d1. Any puzzle can be rotated into one of these."""
     from dissect.core.grid import rotate_direction
+
     syms = shape_symmetries(occ)
     out = {}
     for d1 in _orbit_representatives(syms):
@@ -328,6 +355,7 @@ def _disconnected_cuts(f: _Formula, lab: np.ndarray) -> list[list[int]]:
 def check_labels(lab: np.ndarray, dirs: list[int], m: int, model: str) -> str:
     """Independent check of a model's puzzle (empty string when it is fine)."""
     from dissect.core.blocking import removable
+
     nodes = list(range(1, m + 1))
     G = blocking_graphs(lab, m)
     if not is_generalized_interlocking(G, nodes):
@@ -342,9 +370,18 @@ def check_labels(lab: np.ndarray, dirs: list[int], m: int, model: str) -> str:
     return ""
 
 
-def solve(occ: np.ndarray, m: int, lo: int, hi: int, model: str = "generalized", seed: int = 0,
-          time_limit: float = 600.0, progress=None, portfolio: int | None = None,
-          max_conflicts: int | None = None) -> tuple[np.ndarray, list[int], ExactStats]:
+def solve(
+    occ: np.ndarray,
+    m: int,
+    lo: int,
+    hi: int,
+    model: str = "generalized",
+    seed: int = 0,
+    time_limit: float = 600.0,
+    progress=None,
+    portfolio: int | None = None,
+    max_conflicts: int | None = None,
+) -> tuple[np.ndarray, list[int], ExactStats]:
     """Cut `occ` (bool grid, +z up) into m face-connected pieces of lo..hi
     voxels, generalized or recursive interlocking, disassembled in id order.
 
@@ -362,7 +399,10 @@ def solve(occ: np.ndarray, m: int, lo: int, hi: int, model: str = "generalized",
         from pysat.solvers import Solver
     except ModuleNotFoundError:
         from dissect.core.errors import RunFailure
-        raise RunFailure("the exact search needs python-sat (pip install python-sat), or use `method` tree")
+
+        raise RunFailure(
+            "the exact search needs python-sat (pip install python-sat), or use `method` tree"
+        )
 
     stats = ExactStats()
     t0 = time.perf_counter()
@@ -419,7 +459,7 @@ def solve(occ: np.ndarray, m: int, lo: int, hi: int, model: str = "generalized",
             stats.seconds["solve"] = time.perf_counter() - t1
             stats.winner = j
             why = check_labels(lab, dirs, m, model)
-            if why:   # would be a bug in the encoding; never hand out such a puzzle
+            if why:  # would be a bug in the encoding; never hand out such a puzzle
                 raise AssertionError(f"exact search returned an invalid puzzle: {why}")
             return lab, dirs, stats
     finally:

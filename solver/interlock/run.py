@@ -6,23 +6,32 @@ deepest partial construction: partial.json + picture) on failure, never
 DIR/puzzle.json. Everything is staged and moved into place only at the end
 (solver.outputs.write_run).
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 from dissect.core.io import write_json_atomic
 from dissect.core.progress import Progress, warn
+from dissect.solver.outputs import write_run
 
 from .search import Request, Result, failure_message, interlock, piece_sizes, summary, to_puzzle
 from .shape import load_shape
-from dissect.solver.outputs import write_run
 
 
-def run_interlock(spec: str, req: Request, out_dir, resolution: int = 16, up: str = "z",
-                  voxel_size_mm: float = 8.0, quiet: bool = False) -> tuple[Result, str]:
+def run_interlock(
+    spec: str,
+    req: Request,
+    out_dir,
+    resolution: int = 16,
+    up: str = "z",
+    voxel_size_mm: float = 8.0,
+    quiet: bool = False,
+) -> tuple[Result, str]:
     """Returns (result, failure message or ""). Raises InputError on bad input."""
-    from .search import check_request
     from dissect.core.verify import verify
+
+    from .search import check_request
 
     shape = load_shape(spec, resolution, up)
     for w in shape.warnings:
@@ -39,11 +48,18 @@ def run_interlock(spec: str, req: Request, out_dir, resolution: int = 16, up: st
     message = ""
     puzzle = None
     if res.labels is not None:
-        meta = {"seed": req.seed, "generator": "dissect interlock",
-                "parameters": {"pieces": req.pieces, "equal": req.equal, "model": req.model,
-                               "method": res.method, "shape": spec if shape.source.get("primitive")
-                               else shape.source.get("mesh")},
-                "tool_version": _version()}
+        meta = {
+            "seed": req.seed,
+            "generator": "dissect interlock",
+            "parameters": {
+                "pieces": req.pieces,
+                "equal": req.equal,
+                "model": req.model,
+                "method": res.method,
+                "shape": spec if shape.source.get("primitive") else shape.source.get("mesh"),
+            },
+            "tool_version": _version(),
+        }
         if not shape.source.get("primitive"):
             meta["parameters"].update(resolution=resolution, up=up)
         puzzle = to_puzzle(shape, res.labels, res.directions, voxel_size_mm, meta)
@@ -57,8 +73,14 @@ def run_interlock(spec: str, req: Request, out_dir, resolution: int = 16, up: st
     else:
         message = failure_message(res, req)
     res.report["failure"] = message or None
-    write_run(out_dir, puzzle if res.labels is not None else None, res.report,
-              None if res.partial is None else lambda part: _write_partial(res.partial, shape, req.pieces, part))
+    write_run(
+        out_dir,
+        puzzle if res.labels is not None else None,
+        res.report,
+        None
+        if res.partial is None
+        else lambda part: _write_partial(res.partial, shape, req.pieces, part),
+    )
     return res, message
 
 
@@ -66,14 +88,28 @@ def _write_partial(labels: np.ndarray, shape, m: int, part) -> None:
     """The deepest partial construction of the tree: pieces 1..k, the
     remaining volume as label m + 1 (grey in the picture)."""
     from dissect.render.preview import form_image
+
     done = sorted(set(np.unique(labels).tolist()) - {0, m + 1})
-    write_json_atomic(part / "partial.json", {
-        "format": "steady-dissection-partial", "pieces_done": len(done), "pieces_wanted": m,
-        "forms": [{"name": shape.name, "dims": list(labels.shape), "labels": labels.ravel().tolist(),
-                   "remaining_label": m + 1}]})
+    write_json_atomic(
+        part / "partial.json",
+        {
+            "format": "steady-dissection-partial",
+            "pieces_done": len(done),
+            "pieces_wanted": m,
+            "forms": [
+                {
+                    "name": shape.name,
+                    "dims": list(labels.shape),
+                    "labels": labels.ravel().tolist(),
+                    "remaining_label": m + 1,
+                }
+            ],
+        },
+    )
     form_image(labels, grey_label=m + 1).save(part / f"{shape.name}.png")
 
 
 def _version() -> str:
     from dissect import __version__
+
     return __version__

@@ -17,6 +17,7 @@ request (docs/interlock.md, docs/benchmarks.md).
 Piece ids are 1..m in disassembly order (piece 1 leaves first, piece m
 stays). Voxel units; +z up.
 """
+
 from __future__ import annotations
 
 import math
@@ -27,9 +28,8 @@ from typing import Literal, get_args
 import numpy as np
 
 from dissect.core.errors import InputError
-
-from dissect.solver.design.designer import MIN_PIECE_VOXELS
 from dissect.core.grid import DIR_NAMES
+from dissect.solver.design.designer import MIN_PIECE_VOXELS
 
 Model = Literal["generalized", "recursive"]
 Method = Literal["auto", "exact", "tree"]
@@ -40,7 +40,7 @@ METHODS = get_args(Method)
 # finds puzzles in 20-30 s where the exact search found none in 90 s (its
 # formula grows with voxels x piece size and voxels x pieces^2).
 EXACT_AUTO_MAX_VOXELS = 64
-EQUAL_FIRST_CONFLICTS = 200_000   # exact search without --equal: equal sizes first (about 30 s)
+EQUAL_FIRST_CONFLICTS = 200_000  # exact search without --equal: equal sizes first (about 30 s)
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,7 @@ class Request:
     """What to cut: `pieces` pieces, all within one voxel of each other with
     `equal`, interlocking by `model`, searched by `method`. The choices are
     checked here; sizes against the shape by `check_request`."""
+
     pieces: int
     _: KW_ONLY
     equal: bool = False
@@ -62,9 +63,11 @@ class Request:
         if self.method not in METHODS:
             raise InputError(f"`method` {self.method!r}: use one of {', '.join(METHODS)}")
         if self.method == "tree" and self.model == "recursive":
-            raise InputError("`method` tree builds generalized interlocking only (the construction tree "
-                             "checks generalized interlocking of each step); use `method` exact or auto "
-                             "for `model` recursive")
+            raise InputError(
+                "`method` tree builds generalized interlocking only (the construction tree "
+                "checks generalized interlocking of each step); use `method` exact or auto "
+                "for `model` recursive"
+            )
         if not self.time_limit_s > 0:
             raise InputError(f"`time_limit_s` {self.time_limit_s}: must be positive")
 
@@ -77,12 +80,12 @@ class Request:
 
 @dataclass
 class Result:
-    labels: np.ndarray | None           # (nx, ny, nz) int32, ids 1..m, 0 outside; None on failure
-    directions: list[int]               # removal direction index of pieces 1..m-1
-    method: str                         # the method that ran ("exact" or "tree")
+    labels: np.ndarray | None  # (nx, ny, nz) int32, ids 1..m, 0 outside; None on failure
+    directions: list[int]  # removal direction index of pieces 1..m-1
+    method: str  # the method that ran ("exact" or "tree")
     report: dict
-    failure: str = ""                   # "" | "time" | "infeasible" | "exhausted"
-    partial: np.ndarray | None = None   # tree only: deepest partial labels (remaining = m + 1)
+    failure: str = ""  # "" | "time" | "infeasible" | "exhausted"
+    partial: np.ndarray | None = None  # tree only: deepest partial labels (remaining = m + 1)
     seconds: float = 0.0
     extra: dict = field(default_factory=dict)
 
@@ -92,6 +95,7 @@ def size_bounds(voxels: int, m: int, equal: bool) -> tuple[int, int]:
     floor(V/m) .. ceil(V/m). Otherwise the solver's default band
     [0.6 M, 1.4 M] with M = V/m (solver.params)."""
     from dissect.solver.design.params import Params
+
     q, r = divmod(voxels, m)
     if equal:
         return q, q + (1 if r else 0)
@@ -106,8 +110,10 @@ def check_request(voxels: int, req: Request) -> None:
     if m < 2:
         raise InputError(f"`pieces` {m}: an interlocking puzzle needs at least 2 pieces")
     if voxels / m < MIN_PIECE_VOXELS:
-        raise InputError(f"`pieces` {m} is too many for {voxels} voxels (at most {voxels // MIN_PIECE_VOXELS}, "
-                         f"{MIN_PIECE_VOXELS} voxels a piece); use a larger shape or fewer pieces")
+        raise InputError(
+            f"`pieces` {m} is too many for {voxels} voxels (at most {voxels // MIN_PIECE_VOXELS}, "
+            f"{MIN_PIECE_VOXELS} voxels a piece); use a larger shape or fewer pieces"
+        )
 
 
 def choose_method(voxels: int, req: Request) -> str:
@@ -124,23 +130,34 @@ def interlock(occ: np.ndarray, req: Request, progress=None) -> Result:
     """Cut the bool grid `occ` (+z up) into req.pieces pieces. Never raises
     for a search that fails: the Result says why (`failure`).
     `progress(note: str, done: int | None)` is called now and then."""
-    from . import exact as interlock_sat, tree as interlock_tree
+    from . import exact as interlock_sat
+    from . import tree as interlock_tree
 
     occ = np.asarray(occ, dtype=bool)
     voxels = int(occ.sum())
     check_request(voxels, req)
     from dissect.core.grid import is_connected
+
     if not is_connected(occ):
-        raise InputError("the shape is not one face-connected piece of material; it cannot be an interlocking assembly")
+        raise InputError(
+            "the shape is not one face-connected piece of material; it cannot be an interlocking assembly"
+        )
     lo, hi = size_bounds(voxels, req.pieces, req.equal)
     method = choose_method(voxels, req)
-    report = {"request": req.to_dict(), "method": method, "voxels": voxels,
-              "piece_size_bounds": [lo, hi], "dims": list(occ.shape)}
+    report = {
+        "request": req.to_dict(),
+        "method": method,
+        "voxels": voxels,
+        "piece_size_bounds": [lo, hi],
+        "dims": list(occ.shape),
+    }
     t0 = time.perf_counter()
     if method == "exact":
+
         def on_chunk(conflicts, seconds):
             if progress:
                 progress(f"exact search: {conflicts} conflicts", None)
+
         try:
             labels, dirs, stats = _exact(occ, req, lo, hi, voxels, on_chunk, report)
         except (interlock_sat.ExactTimeLimit, interlock_sat.Infeasible) as exc:
@@ -149,16 +166,26 @@ def interlock(occ: np.ndarray, req: Request, progress=None) -> Result:
             return Result(None, [], method, report, why, seconds=time.perf_counter() - t0)
         report["search"] = stats.to_dict()
     else:
+
         def on_node(depth, stats):
             if progress:
                 progress(f"backtracks {stats.backtracks} candidates {stats.candidates}", depth)
+
         try:
-            labels, dirs, stats = interlock_tree.solve(occ, req.pieces, lo, hi, req.seed, req.time_limit_s,
-                                                       on_node)
+            labels, dirs, stats = interlock_tree.solve(
+                occ, req.pieces, lo, hi, req.seed, req.time_limit_s, on_node
+            )
         except interlock_tree.TreeFailure as exc:
             report["search"] = exc.stats
-            return Result(None, [], method, report, exc.reason, partial=exc.partial,
-                          seconds=time.perf_counter() - t0)
+            return Result(
+                None,
+                [],
+                method,
+                report,
+                exc.reason,
+                partial=exc.partial,
+                seconds=time.perf_counter() - t0,
+            )
         report["search"] = stats
     seconds = time.perf_counter() - t0
     report["seconds"] = round(seconds, 3)
@@ -172,12 +199,22 @@ def _exact(occ, req: Request, lo: int, hi: int, voxels: int, on_chunk, report: d
     then the whole band in the time left. The switch depends on conflicts,
     not on the clock, so the result does not depend on the time limit."""
     from . import exact as interlock_sat
+
     t0 = time.perf_counter()
     if not req.equal:
         qlo, qhi = size_bounds(voxels, req.pieces, True)
         try:
-            out = interlock_sat.solve(occ, req.pieces, qlo, qhi, req.model, req.seed, req.time_limit_s,
-                                      on_chunk, max_conflicts=EQUAL_FIRST_CONFLICTS)
+            out = interlock_sat.solve(
+                occ,
+                req.pieces,
+                qlo,
+                qhi,
+                req.model,
+                req.seed,
+                req.time_limit_s,
+                on_chunk,
+                max_conflicts=EQUAL_FIRST_CONFLICTS,
+            )
             report["stage"] = "equal sizes first"
             return out
         except interlock_sat.ExactBudget as exc:
@@ -188,6 +225,7 @@ def _exact(occ, req: Request, lo: int, hi: int, voxels: int, on_chunk, report: d
     left = req.time_limit_s - (time.perf_counter() - t0)
     if left <= 0:
         from .exact import ExactStats, ExactTimeLimit
+
         raise ExactTimeLimit(ExactStats())
     return interlock_sat.solve(occ, req.pieces, lo, hi, req.model, req.seed, left, on_chunk)
 
@@ -196,9 +234,16 @@ def to_puzzle(shape, labels: np.ndarray, dirs: list[int], voxel_size_mm: float, 
     """The one-form puzzle (solver.puzzle) of a result: pieces in form-0
     coordinates, the disassembly list in id order (piece m stays)."""
     from dissect.core.puzzle import from_label_grids
+
     steps = [(i + 1, DIR_NAMES[d]) for i, d in enumerate(dirs)]
-    puzzle = from_label_grids([labels], [shape.name], voxel_size_mm=voxel_size_mm,
-                              originals=[shape.occupancy], disassembly=[steps], meta=meta)
+    puzzle = from_label_grids(
+        [labels],
+        [shape.name],
+        voxel_size_mm=voxel_size_mm,
+        originals=[shape.occupancy],
+        disassembly=[steps],
+        meta=meta,
+    )
     puzzle.forms[0].source = dict(shape.source)
     return puzzle
 
@@ -207,23 +252,32 @@ def failure_message(res: Result, req: Request) -> str:
     """One line saying why no puzzle was written and what to try."""
     what = f"{req.pieces} {req.model} interlocking pieces" + (" of equal size" if req.equal else "")
     if res.failure == "time":
-        return (f"no puzzle of {what} within `time_limit_s` {req.time_limit_s:g} s ({res.method} search); "
-                "try a longer `time_limit_s`, another `seed`, fewer `pieces` or without `equal`")
+        return (
+            f"no puzzle of {what} within `time_limit_s` {req.time_limit_s:g} s ({res.method} search); "
+            "try a longer `time_limit_s`, another `seed`, fewer `pieces` or without `equal`"
+        )
     if res.failure == "infeasible":
-        return (f"no puzzle of {what} exists for this shape: the exact search proved it "
-                "(every cut was ruled out); use fewer `pieces`, drop `equal` or try `model` generalized")
-    return (f"no puzzle of {what}: the construction tree was exhausted; try another `seed`, "
-            "`method` exact or fewer `pieces`")
+        return (
+            f"no puzzle of {what} exists for this shape: the exact search proved it "
+            "(every cut was ruled out); use fewer `pieces`, drop `equal` or try `model` generalized"
+        )
+    return (
+        f"no puzzle of {what}: the construction tree was exhausted; try another `seed`, "
+        "`method` exact or fewer `pieces`"
+    )
 
 
 def summary(report: dict) -> dict:
     """The interlocking part of a `dissect verify` report, for report.json."""
     fr = report["forms"][0]
-    return {"valid": report["valid"], "reasons": report["reasons"][:10],
-            "generalized_interlocking": fr["generalized_interlocking"],
-            "conventional_interlocking": fr["conventional_interlocking"],
-            "recursive_interlocking": fr["recursive_interlocking"],
-            "piece_sizes": report["piece_sizes"]}
+    return {
+        "valid": report["valid"],
+        "reasons": report["reasons"][:10],
+        "generalized_interlocking": fr["generalized_interlocking"],
+        "conventional_interlocking": fr["conventional_interlocking"],
+        "recursive_interlocking": fr["recursive_interlocking"],
+        "piece_sizes": report["piece_sizes"],
+    }
 
 
 def piece_sizes(labels: np.ndarray) -> list[int]:

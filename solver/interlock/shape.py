@@ -5,6 +5,7 @@ Primitives are solid boxes of voxels: `cube:N` (N x N x N) and `box:AxBxC`
 `dissect voxelize` does (solver.voxelize.voxelize_one: voxel centre inside,
 `resolution` voxels along the longest side, `up` becomes +z).
 """
+
 from __future__ import annotations
 
 import re
@@ -14,15 +15,15 @@ import numpy as np
 
 from dissect.core.errors import InputError
 
-MAX_SIDE = 64   # voxels along one side of a primitive (the voxelizer's bound too)
+MAX_SIDE = 64  # voxels along one side of a primitive (the voxelizer's bound too)
 _INT = r"\s*([0-9]+)\s*"
 
 
 @dataclass
 class Shape:
-    name: str                    # the form's name in puzzle.json
-    occupancy: np.ndarray        # (nx, ny, nz) bool, +z up
-    source: dict = field(default_factory=dict)   # the form's `source` entry
+    name: str  # the form's name in puzzle.json
+    occupancy: np.ndarray  # (nx, ny, nz) bool, +z up
+    source: dict = field(default_factory=dict)  # the form's `source` entry
     warnings: list[str] = field(default_factory=list)
 
     @property
@@ -59,17 +60,24 @@ def primitive(spec: str) -> Shape:
         name = "box{}x{}x{}".format(*dims)
     else:
         raise InputError(f"unknown primitive {kind!r} in {spec!r}; use cube:N or box:AxBxC")
-    return Shape(name, np.ones(dims, dtype=bool), {"primitive": spec.strip().lower(), "dims": list(dims)})
+    return Shape(
+        name, np.ones(dims, dtype=bool), {"primitive": spec.strip().lower(), "dims": list(dims)}
+    )
 
 
 def load_shape(spec: str, resolution: int = 16, up: str = "z") -> Shape:
     """A primitive (see module doc) or a mesh file voxelized at `resolution`."""
     if is_primitive(spec):
         return primitive(spec)
-    if ":" in spec and not any(spec.lower().endswith(s) for s in (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")):
+    if ":" in spec and not any(
+        spec.lower().endswith(s) for s in (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
+    ):
         kind = spec.split(":", 1)[0]
-        raise InputError(f"unknown primitive {kind!r} in {spec!r}; use cube:N or box:AxBxC, or a mesh file")
+        raise InputError(
+            f"unknown primitive {kind!r} in {spec!r}; use cube:N or box:AxBxC, or a mesh file"
+        )
     from dissect.solver.voxelize import voxelize_one
+
     model = voxelize_one(spec, resolution, up)
     src = model.source()
     src["resolution"] = resolution

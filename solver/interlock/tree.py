@@ -13,6 +13,7 @@ every deleted-noticeability budget (per piece, co-cleaning, last piece, and
 no ramp towards the last pieces) is set below one voxel: any candidate piece
 that would delete a voxel is discarded.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -36,10 +37,16 @@ def tree_params(m: int, voxels: int, lo: int, hi: int, seed: int, time_limit: fl
     (as fractions of M = voxels / m, half a voxel of slack against rounding)
     and no deletions allowed (budgets of half a voxel of noticeability 1)."""
     M = voxels / m
-    none = 0.5 / M   # below one voxel of noticeability 1
+    none = 0.5 / M  # below one voxel of noticeability 1
     return Params.default(pieces=m, seed=seed, time_limit_s=time_limit).but(
-        transform_rule="identity", size_min_m=(lo - 0.5) / M, size_max_m=(hi + 0.5) / M,
-        valid_notice_m=none, clean_notice_m=none, last_notice_m=none, notice_ramp=0.0)
+        transform_rule="identity",
+        size_min_m=(lo - 0.5) / M,
+        size_max_m=(hi + 0.5) / M,
+        valid_notice_m=none,
+        clean_notice_m=none,
+        last_notice_m=none,
+        notice_ramp=0.0,
+    )
 
 
 def _labels(state, m: int) -> np.ndarray:
@@ -49,8 +56,15 @@ def _labels(state, m: int) -> np.ndarray:
     return g
 
 
-def solve(occ: np.ndarray, m: int, lo: int, hi: int, seed: int = 0, time_limit: float = 600.0,
-          progress=None) -> tuple[np.ndarray, list[int], dict]:
+def solve(
+    occ: np.ndarray,
+    m: int,
+    lo: int,
+    hi: int,
+    seed: int = 0,
+    time_limit: float = 600.0,
+    progress=None,
+) -> tuple[np.ndarray, list[int], dict]:
     """Cut `occ` into m generalized-interlocking pieces of lo..hi voxels with
     the construction tree. Returns (labels 1..m, removal directions of pieces
     1..m-1, search statistics); raises TreeFailure. `progress(pieces_done,
