@@ -11,7 +11,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e .
 	touch $(STAMP)
 
-.PHONY: demo test install clean
+.PHONY: demo test test-fast lint install clean
 install: $(STAMP)
 
 demo: $(STAMP)
@@ -20,6 +20,16 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# the suite without the tests marked slow (whole designs, fab runs, simulations)
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -m "not slow"
+
+# ruff (lint + format check) and the import contracts of docs/architecture.md
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/python tests/import_contracts.py
 
 clean:
 	rm -rf out .pytest_cache

@@ -7,6 +7,8 @@ import shutil
 import pytest
 import trimesh
 
+pytestmark = pytest.mark.slow  # designs, fabricates or simulates whole puzzles
+
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):

@@ -34,6 +34,7 @@ def design(cli, tmp_path, a, b, *extra):
     return r, out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "pair,pieces,res",
     [(("cube", "cube"), 5, 6), (("brick_a", "brick_b"), 4, 6), (("lblock", "box"), 4, 8)],
@@ -62,6 +63,7 @@ def test_design_valid_end_to_end(cli, tmp_path, meshes, pair, pieces, res):
         assert len(f.disassembly) == pieces - 1
 
 
+@pytest.mark.slow
 def test_same_seed_same_bytes(cli, tmp_path, meshes):
     r1, o1 = design(
         cli,
@@ -128,6 +130,7 @@ def test_time_limit_writes_partial_only(cli, tmp_path, meshes):
     assert (out / "partial" / "report.json").exists()
 
 
+@pytest.mark.slow
 def test_design_never_overwrites_with_a_failure(cli, tmp_path, meshes):
     r, out = design(cli, tmp_path, meshes["brick_a"], meshes["brick_b"], "--pieces", 4, "-r", 6)
     assert r.returncode == 0

@@ -63,6 +63,7 @@ def from_root():
     )
 
 
+@pytest.mark.slow
 def test_whole_dissection_from_the_root(from_root):
     """With no fixed piece the formula is the whole problem: four pieces that
     assemble into both shapes, both generalized interlocking; the same state
@@ -118,6 +119,7 @@ def test_impossible_requests_are_reported():
     assert r.state is None and "no alignment" in r.why
 
 
+@pytest.mark.slow
 def test_check_state_catches_a_broken_piece(from_root):
     st = from_root[1].state.copy()
     v = tuple(np.argwhere(st.lab[1] == 1)[0])
@@ -141,6 +143,7 @@ def test_deadline_is_honoured():
         )
 
 
+@pytest.mark.slow
 def test_search_falls_back_to_the_exact_end_game():
     """The formula runs only at nodes whose subtree failed.
     Here the tree's own last pieces can never pass (no deletion allowed for

@@ -281,6 +281,7 @@ def cups_run(tmp_path_factory):
     return out, man, puzzle, calls
 
 
+@pytest.mark.slow
 def test_outputs_exist_and_manifest(cups_run):
     out, man, puzzle, calls = cups_run
     names = sorted(p.name for p in (out / "pieces").iterdir())
@@ -298,6 +299,7 @@ def test_outputs_exist_and_manifest(cups_run):
     assert all(pl["gcode"] is None for pl in man["plates"])
 
 
+@pytest.mark.slow
 def test_meshes_watertight_with_expected_volume(cups_run):
     out, man, puzzle, _ = cups_run
     h = man["clearance_mm"] / 2
@@ -310,6 +312,7 @@ def test_meshes_watertight_with_expected_volume(cups_run):
         assert pc["volume_mm3"] + pc["label"]["removed_mm3"] == pytest.approx(analytic, rel=1e-5)
 
 
+@pytest.mark.slow
 def test_clearance_in_assembled_forms(cups_run):
     out, man, puzzle, _ = cups_run
     c = man["clearance_mm"]
@@ -334,6 +337,7 @@ def test_clearance_in_assembled_forms(cups_run):
             assert np.allclose(objs[f"piece_{p.id:02d}"].bounding_box()[:3], lo + c / 2, atol=1e-4)
 
 
+@pytest.mark.slow
 def test_labels_engraved_and_readable(cups_run):
     out, man, puzzle, _ = cups_run
     for pc in man["pieces"]:
@@ -349,6 +353,7 @@ def test_labels_engraved_and_readable(cups_run):
             assert right > _iou(got, want[::-1, ::-1]) + 0.15  # not upside down
 
 
+@pytest.mark.slow
 def test_plates_inside_bed(cups_run):
     out, man, _, _ = cups_run
     X, Y, Z = man["build_volume_mm"]
@@ -370,6 +375,7 @@ def test_plates_inside_bed(cups_run):
                 assert sep >= 5 - 1e-6
 
 
+@pytest.mark.slow
 def test_same_input_same_manifest_and_clearance_changes_meshes(cups_run, tmp_path):
     out, man, puzzle, _ = cups_run
     again = run_fab(puzzle, "prusa-mk4", tmp_path / "a", clearance_mm=0.3, gcode=False)

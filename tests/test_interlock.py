@@ -252,6 +252,7 @@ def test_same_seed_same_result_other_seed_differs():
 # ------------------------------------------------------------------------ CLI
 
 
+@pytest.mark.slow
 def test_cli_writes_valid_puzzle_deterministically(cli, tmp_path):
     outs = []
     for k, tl in enumerate(("60", "300")):

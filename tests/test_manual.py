@@ -328,6 +328,7 @@ def test_blocked_step_is_flagged_not_hidden(tmp_path):
     assert "cannot be done as drawn" in html and "NOT valid" in html
 
 
+@pytest.mark.slow
 def test_cli_gif_and_failures_keep_existing_output(cli, tmp_path):
     puzzle = tmp_path / "stack.json"
     pz.save(stack_and_row(3), puzzle)

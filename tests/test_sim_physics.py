@@ -17,6 +17,8 @@ from dissect.sim.runner import simulate
 from dissect.sim.verdict import relative_motion
 from dissect.sim.world import World
 
+pytestmark = pytest.mark.slow  # designs, fabricates or simulates whole puzzles
+
 FAST = SimParams(shake_seconds=1.0, settle_s=0.3, drop_settle_s=0.6)
 
 
