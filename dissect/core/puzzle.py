@@ -29,7 +29,7 @@ class PuzzleFormatError(InputError):
     """The file is not a well-formed puzzle; the message names the field."""
 
 
-@dataclass
+@dataclass(frozen=True)
 class Placement:
     """Piece -> form: the piece occupies R @ v + t for each local voxel v."""
 
@@ -43,7 +43,7 @@ class Placement:
         return {"rotation": self.rotation.tolist(), "translation": self.translation.tolist()}
 
 
-@dataclass
+@dataclass(frozen=True)
 class Piece:
     id: int
     voxels: np.ndarray  # (n, 3) int, local coordinates, all >= 0
@@ -68,7 +68,7 @@ class Piece:
         return d
 
 
-@dataclass
+@dataclass(frozen=True)
 class Step:
     """One disassembly step: `piece` translates to infinity along `direction`."""
 
@@ -102,7 +102,7 @@ class Form:
         return d
 
 
-@dataclass
+@dataclass(frozen=True)
 class Puzzle:
     voxel_size_mm: float
     pieces: list[Piece]
