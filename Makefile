@@ -15,7 +15,7 @@ export UV_PROJECT_ENVIRONMENT := $(VENV)
 export UV_PYTHON := $(PYEXE)
 export UV_PYTHON_DOWNLOADS := never
 
-.PHONY: demo test sync check-lock upgrade test-latest install clean
+.PHONY: demo test test-fast lint sync check-lock upgrade test-latest install clean
 install: sync
 
 $(UV):
@@ -52,6 +52,16 @@ test-latest: $(UV)
 	$(UV) pip check --python "$$d/venv/bin/python"; \
 	$(UV) pip list --python "$$d/venv/bin/python" | grep -E -i '^(manifold3d|trimesh|numpy|scipy|cadquery|python-sat|ortools|pybullet|libigl|pytest) '; \
 	"$$d/venv/bin/python" -m pytest -p no:cacheprovider
+
+# the suite without the tests marked slow (whole designs, fab runs, simulations)
+test-fast: sync
+	$(BIN)/python -m pytest -m "not slow"
+
+# ruff (lint + format check) and the import contracts of docs/architecture.md
+lint: sync
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/python tests/import_contracts.py
 
 clean:
 	rm -rf out .pytest_cache
