@@ -132,8 +132,8 @@ def build(mesh_a, mesh_b, params: BuildParams, out_dir, *, quiet: bool = False) 
         raise StageFailure(
             "design",
             f"no puzzle ({d.failure}); try more `pieces`, a higher "
-            "`resolution`, another `seed` or a longer `time_limit_s` "
-            f"(partial result in {out}/partial/)",
+            "`resolution`, another `seed` or a longer `time_limit_s`"
+            + (f" (partial result in {out}/partial/)" if d.partial is not None else ""),
             1,
         )
     res.puzzle = d.puzzle

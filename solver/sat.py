@@ -134,7 +134,9 @@ class ClauseBuilder:
                 cur[j] = lit
             prev = cur
         for j in need:
-            if prev[j] is not True:
+            if prev[j] is False:  # no path can reach it: the formula is unsatisfiable
+                self.add([])
+            elif prev[j] is not True:
                 self.add([prev[j]])
 
 

@@ -1,7 +1,7 @@
-"""`dissect design MESH_A MESH_B --pieces M ... -o DIR`: the paper's method end to end."""
+"""`dissect design MESH_A MESH_B --pieces M ... -o DIR`: two meshes to a steady dissection puzzle."""
 
 NAME = "design"
-HELP = "design a steady dissection puzzle from two meshes (Tang et al. 2019)"
+HELP = "design a steady dissection puzzle from two meshes"
 DESCRIPTION = (
     "Design a common set of pieces that assembles into either shape, every form generalized "
     "interlocking. Writes DIR/puzzle.json (checked by `dissect verify`), DIR/report.json "
@@ -52,6 +52,13 @@ def add_solver_options(p, pieces_required=True):
         metavar="MM",
         help="voxel edge in mm written to puzzle.json (fab's default size)",
     )
+    p.add_argument(
+        "--method",
+        choices=("plan", "paper"),
+        default="plan",
+        help="plan: a global plan of common chunks, then the whole puzzle solved exactly "
+        "(default); paper: the construction tree of Tang et al. 2019 (docs/solver.md)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress display")
 
 
@@ -65,7 +72,9 @@ def configure(p):
 def params_from_args(args):
     from dissect.solver.design.params import Params
 
-    return Params.default(pieces=args.pieces, seed=args.seed, time_limit_s=args.time_limit_s)
+    return Params.default(
+        pieces=args.pieces, seed=args.seed, time_limit_s=args.time_limit_s, method=args.method
+    )
 
 
 def run(args) -> int:
@@ -90,8 +99,11 @@ def run(args) -> int:
         quiet=args.quiet,
     )
     if res.puzzle is None:
+        where = (
+            f"; the deepest partial result is in {out}/partial/" if res.partial is not None else ""
+        )
         raise RunFailure(
-            f"no puzzle: {res.failure}; the deepest partial result is in {out}/partial/ "
+            f"no puzzle: {res.failure}{where} "
             "(try another --seed, more --pieces, a higher --resolution or a longer --time-limit)"
         )
     if not args.quiet:

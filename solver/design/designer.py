@@ -16,6 +16,7 @@ from dissect.core.grid import DIR_NAMES
 from dissect.core.puzzle import Form, Piece, Placement, Puzzle, Step
 from dissect.core.verify import verify
 
+from . import planned
 from .params import Params
 from .postprocess import postprocess
 from .search import NoSolution, Stats, TimeLimit, make_inputs, search
@@ -66,7 +67,7 @@ def to_puzzle(state: State, models, voxel_size_mm: float, meta: dict) -> Puzzle:
     forms = []
     for k, model in enumerate(models):
         labels = np.where(state.lab[k] > 0, state.lab[k], 0).astype(np.int32)
-        steps = [Step(rec.id, DIR_NAMES[rec.dirs[k]]) for rec in state.pieces[:-1]]
+        steps = [Step(pid, DIR_NAMES[d]) for pid, d in state.steps(k)]
         forms.append(Form(model.name, labels, model.occupancy.copy(), steps, model.source()))
     return Puzzle(float(voxel_size_mm), pieces, forms, meta)
 
@@ -111,13 +112,18 @@ def design_models(
     }
     t0 = time.perf_counter()
     try:
-        state = search(inp, initial_state(inp), params, stats, progress)
+        if params.method == "plan":
+            state, report["plan"] = planned.design(inp, params, progress)
+        else:
+            state = search(inp, initial_state(inp), params, stats, progress)
     except (TimeLimit, NoSolution) as exc:
         timings["construction"] = time.perf_counter() - t0
         report.update(seconds=timings, search=stats.to_dict())
         why = (
             "the time limit ran out"
             if isinstance(exc, TimeLimit)
+            else "no plan gave a puzzle"
+            if params.method == "plan"
             else "the construction tree was exhausted without a valid puzzle"
         )
         return DesignResult(None, report, partial=exc.best, failure=why, models=(a, b))
@@ -134,7 +140,8 @@ def design_models(
         "seed": params.seed,
         "parameters": params.to_dict(),
         "tool_version": _version(),
-        "generator": "dissect design (Tang et al. 2019)",
+        "generator": "dissect design "
+        + ("(planned exact design)" if params.method == "plan" else "(Tang et al. 2019)"),
     }
     meta.update(extra_meta or {})
     puzzle = to_puzzle(state, (a, b), voxel_size_mm, meta)

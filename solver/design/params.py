@@ -19,6 +19,7 @@ from typing import Literal, get_args
 from dissect.core.errors import InputError
 
 TransformRule = Literal["pca", "free", "identity"]
+Method = Literal["plan", "paper"]
 
 
 def _check_choice(name: str, value, choices) -> None:
@@ -138,7 +139,37 @@ class PostParams:
     allow_added: bool = False  # add a voxel outside the other model's shape
 
 
-GROUPS = ("metrics", "seeding", "expanding", "cleaning", "stabilize", "tree", "last", "post")
+@dataclass(frozen=True)
+class PlanParams:
+    """The planned design (design.plan, design.planned; our method): seed pairs from
+    the common chunks, then the whole puzzle as one SAT formula, then improvement."""
+
+    ball_radius_voxels: int = 0  # a piece stays within this BFS distance of its seeds
+    # (0: ceil(1.5 M^(1/3)) + 1; each further plan tried adds one)
+    rotations: int = 8  # rotations about its seed pair each piece may take
+    plans: int = 3  # plans (new seeds, wider balls) tried before giving up
+    first_conflicts: int = 400000  # conflicts for a first puzzle, per plan
+    lns_steps: int = 150  # improvement steps: re-solve a few pieces, the rest fixed
+    lns_pieces: int = 5  # ... pieces freed per step (one and its neighbours)
+    lns_conflicts: int = 3000  # ... conflicts per step
+
+    def __post_init__(self):
+        for name in ("rotations", "plans", "lns_pieces"):
+            if getattr(self, name) < 1:
+                raise InputError(f"`{name}` {getattr(self, name)}: must be at least 1")
+
+
+GROUPS = (
+    "metrics",
+    "seeding",
+    "expanding",
+    "cleaning",
+    "stabilize",
+    "tree",
+    "last",
+    "post",
+    "plan",
+)
 
 
 @dataclass(frozen=True)
@@ -148,6 +179,7 @@ class Params:
     pieces: int = 10  # m
     seed: int = 0
     time_limit_s: float = 600.0
+    method: Method = "paper"  # "plan": design.planned; "paper": the construction tree (5.1-5.4)
     metrics: MetricsParams = field(default_factory=MetricsParams)
     seeding: SeedingParams = field(default_factory=SeedingParams)
     expanding: ExpandingParams = field(default_factory=ExpandingParams)
@@ -156,12 +188,26 @@ class Params:
     tree: TreeParams = field(default_factory=TreeParams)
     last: LastParams = field(default_factory=LastParams)
     post: PostParams = field(default_factory=PostParams)
+    plan: PlanParams = field(default_factory=PlanParams)
+
+    def __post_init__(self):
+        _check_choice("method", self.method, Method)
 
     @classmethod
-    def default(cls, *, pieces: int = 10, seed: int = 0, time_limit_s: float = 600.0) -> Params:
-        """The settings `dissect design` uses: the paper's parameters plus the
-        extensions measured to help (docs/solver.md)."""
-        return cls(pieces=pieces, seed=seed, time_limit_s=time_limit_s).but(**EXTENSIONS)
+    def default(
+        cls,
+        *,
+        pieces: int = 10,
+        seed: int = 0,
+        time_limit_s: float = 600.0,
+        method: Method = "plan",
+    ) -> Params:
+        """The settings `dissect design` uses: the planned design by default, and
+        for `method="paper"` the paper's parameters plus the extensions measured
+        to help (docs/solver.md)."""
+        return cls(pieces=pieces, seed=seed, time_limit_s=time_limit_s, method=method).but(
+            **EXTENSIONS
+        )
 
     def but(self, **changes) -> Params:
         """A copy with some parameters changed, named flat (`w3=10`,
@@ -181,7 +227,12 @@ class Params:
 
     def to_dict(self) -> dict:
         """The flat `parameters` object of puzzle.json and report.json."""
-        flat = {"pieces": self.pieces, "seed": self.seed, "time_limit_s": self.time_limit_s}
+        flat = {
+            "pieces": self.pieces,
+            "seed": self.seed,
+            "time_limit_s": self.time_limit_s,
+            "method": self.method,
+        }
         for group in GROUPS:
             flat.update(dataclasses.asdict(getattr(self, group)))
         return {FORMAT_KEYS.get(name, name): flat[name] for name in _FORMAT_ORDER}
@@ -252,8 +303,16 @@ _FORMAT_ORDER = (
     "allow_added",
     "seed",
     "time_limit_s",
+    "method",
+    "ball_radius_voxels",
+    "rotations",
+    "plans",
+    "first_conflicts",
+    "lns_steps",
+    "lns_pieces",
+    "lns_conflicts",
 )
-_GROUP_OF = {"pieces": "", "seed": "", "time_limit_s": ""}
+_GROUP_OF = {"pieces": "", "seed": "", "time_limit_s": "", "method": ""}
 _GROUP_OF.update(
     {
         f.name: g

@@ -72,8 +72,8 @@ class FormChecks:
     def __init__(self, state: State, inp: Inputs, size_m: tuple[float, float]):
         self.inp, self.size_m = inp, size_m
         self.m = len(state.pieces)
-        self.order = [p.id for p in state.pieces]  # disassembly: P_1 .. P_n, last stays
-        self.dirs = {p.id: p.dirs for p in state.pieces}
+        self.ids = [p.id for p in state.pieces]
+        self.steps = [state.steps(k) for k in (0, 1)]  # disassembly per form, last stays
 
     def ok(self, state: State, touched: set[int]) -> bool:
         M = self.inp.M
@@ -87,11 +87,11 @@ class FormChecks:
             g = np.where(lab > 0, lab, 0)
             if not gi_fast(blocking_graphs(g, self.m), range(1, self.m + 1)):
                 return False
-            present = np.isin(g, self.order)
-            for pid in self.order[:-1]:
+            present = np.isin(g, self.ids)
+            for pid, d in self.steps[k]:
                 own = g == pid
                 present &= ~own
-                if ahead(present, self.dirs[pid][k])[own].any():
+                if ahead(present, d)[own].any():
                     return False
         return True
 

@@ -40,7 +40,11 @@ def run_design(
     bar = Progress("design", total=params.pieces, quiet=quiet)
 
     def on_progress(depth, stats):
-        bar.update(depth, note=f"backtracks {stats.backtracks} candidates {stats.candidates}")
+        # the tree reports its statistics, the planned design a note on its phase
+        if isinstance(stats, str):
+            bar.update(depth, note=stats)
+        else:
+            bar.update(depth, note=f"backtracks {stats.backtracks} candidates {stats.candidates}")
         if progress:
             progress(depth, params.pieces, f"{depth} of {params.pieces} pieces")
 

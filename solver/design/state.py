@@ -69,13 +69,26 @@ class State:
     pieces: list[PieceRecord] = field(default_factory=list)
     deleted_notice: float = 0.0  # total N of deleted boundary voxels so far
     align: Transform | None = None  # overlap alignment of R^1, R^2 (metrics, 5.1)
+    # removal steps (piece id, direction) per form when the forms come apart in
+    # different orders (the planned design); None: P_1 .. P_{n-1} in both
+    orders: tuple[list[tuple[int, int]], list[tuple[int, int]]] | None = None
 
     def remain(self, k: int) -> np.ndarray:
         return self.lab[k] == 0
 
+    def steps(self, k: int) -> list[tuple[int, int]]:
+        """The disassembly of form k: (piece id, direction) for all pieces but the last."""
+        if self.orders is not None:
+            return list(self.orders[k])
+        return [(p.id, p.dirs[k]) for p in self.pieces[:-1]]
+
     def copy(self) -> "State":
         return State(
-            [g.copy() for g in self.lab], list(self.pieces), self.deleted_notice, self.align
+            [g.copy() for g in self.lab],
+            list(self.pieces),
+            self.deleted_notice,
+            self.align,
+            self.orders,
         )
 
     @property

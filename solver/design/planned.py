@@ -1,0 +1,504 @@
+"""The planned design (our method, `method="plan"`, the default of `dissect design`).
+
+The paper builds a piece at a time and fails a few pieces from the end (docs/solver.md).
+Here the whole puzzle is one Boolean formula for a SAT solver (CaDiCaL through
+python-sat), placed by a global plan (design.plan: seed pairs in common chunks):
+
+- piece j has a seed pair (s0 in model 0, s1 in model 1) and may hold the voxels
+  within BFS distance r of s0 in model 0 (x0[v, j]) and of s1 in model 1 (x1[w, j]);
+- it takes one of `rotations` rotations R about its seed pair (the plan's chunk
+  rotation first), T(p) = R (p - s0) + s1, and then x0[v, j] <-> x1[T(v), j]: the
+  two copies of every piece are congruent (section 4's dissection);
+- every voxel of model 0 other than the seed is in piece j only with a neighbour in
+  piece j that is closer to s0: each piece is face-connected (and so its image);
+  lo..hi voxels (the paper's [0.6 M, 1.4 M]);
+- a voxel of either model is in at most one piece, else it is deleted; deleted
+  noticeable voxels (N(v), section 5.1, counted in quarters) are the cost;
+- per form, its own removal order and directions (puzzle.json lets the forms come
+  apart differently): a piece leaving along d has no voxel of a later piece on its
+  rays; one piece stays;
+- generalized interlocking (section 4) of both forms: for each of the 15 direction
+  pairs the union of the blocking graphs is strongly connected (reachability from
+  piece 1 in every pair; the pair with both directions reversed gives the way back).
+
+A model is a puzzle; `solve` finds one within a conflict budget, then improves it
+by large-neighbourhood steps: one piece and the pieces touching it (in either form)
+are re-solved with every other piece fixed (solver assumptions) under a tighter
+bound on the cost. Budgets are conflicts and steps, so a seed gives the same puzzle
+on any machine; the clock only stops the run (a valid puzzle found before the
+deadline is still returned, then marked in the report).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dissect.core.blocking import DIR_PAIRS
+from dissect.core.grid import DIR_VECTORS, FACE6, ROTATIONS
+from dissect.solver.sat import CHUNK_CONFLICTS, SOLVER, ClauseBuilder
+
+from .plan import SeedPair
+from .state import DELETED, EMPTY, PieceRecord, State, Transform, gather
+
+NOTICE_STEPS = 4  # N(v) in quarters: a fully noticeable voxel weighs 4
+
+
+def ball(occ: np.ndarray, seed, radius: int) -> np.ndarray:
+    """BFS (face) distance from `seed` within `occ`, up to `radius`; -1 elsewhere."""
+    dist = np.full(occ.shape, -1, dtype=np.int64)
+    if not occ[tuple(seed)]:
+        return dist
+    dist[tuple(seed)] = 0
+    front = np.array([seed], dtype=np.int64)
+    dims = np.array(occ.shape)
+    for k in range(1, radius + 1):
+        q = (front[:, None, :] + DIR_VECTORS[None]).reshape(-1, 3)
+        q = np.unique(q[np.all((q >= 0) & (q < dims), axis=1)], axis=0)
+        q = q[occ[tuple(q.T)] & (dist[tuple(q.T)] < 0)]
+        if not len(q):
+            break
+        dist[tuple(q.T)] = k
+        front = q
+    return dist
+
+
+def seed_rotations(pair: SeedPair, d0: np.ndarray, d1: np.ndarray, count: int) -> list[Transform]:
+    """Rotations about the seed pair: the plan's own first, then the others by how
+    many voxels of the model-0 ball land in the model-1 ball."""
+    s0, s1 = np.asarray(pair.voxel0), np.asarray(pair.voxel1)
+    inside = np.argwhere(d0 >= 0)
+    ranked = []
+    for r, R in enumerate(ROTATIONS):
+        T = Transform(R.astype(np.int64), (s1 - R @ s0).astype(np.int64))
+        hits = int(gather(d1 >= 0, T.fwd(inside), False).sum())
+        ranked.append((not np.array_equal(R, pair.transform.rot), -hits, r, T))
+    ranked.sort(key=lambda c: c[:3])
+    return [c[3] for c in ranked[:count]]
+
+
+class PlanFormula(ClauseBuilder):
+    """The formula of the module docstring."""
+
+    def __init__(
+        self, occ, notice, pairs: list[SeedPair], radius: int, rotations: int, lo: int, hi: int
+    ):
+        self.top = 0
+        self.clauses = []
+        self.occ = tuple(np.asarray(o, bool) for o in occ)
+        self.m = m = len(pairs)
+        self.lo, self.hi = lo, hi
+        self.vox, self.idx = [], []
+        for g in self.occ:
+            vox = np.argwhere(g)
+            idx = np.full(g.shape, -1, dtype=np.int64)
+            idx[tuple(vox.T)] = np.arange(len(vox))
+            self.vox.append(vox)
+            self.idx.append(idx)
+        # lit[f][j]: {voxel index: literal}; cand[f][v]: [(piece, literal)]
+        self.lit = [[{} for _ in range(m)] for _ in (0, 1)]
+        self.cand = [[[] for _ in range(len(v))] for v in self.vox]
+        self.options: list[list[Transform]] = []
+        self.tvars: list[np.ndarray] = []
+        for j, pair in enumerate(pairs):
+            self._piece(j, pair, radius, rotations)
+        self.cost: list[int] = []
+        for f in (0, 1):
+            self._exclusive(f, notice[f])
+        for f in (0, 1):
+            self._order(f)
+            self._removal(f)
+            self._interlocking(f)
+
+    # -- pieces
+    def _piece(self, j: int, pair: SeedPair, radius: int, rotations: int):
+        d = [ball(self.occ[0], pair.voxel0, radius), ball(self.occ[1], pair.voxel1, radius)]
+        pts = [np.argwhere(d[f] >= 0) for f in (0, 1)]
+        for f in (0, 1):
+            ids = self.idx[f][tuple(pts[f].T)]
+            lits = self.new(len(ids))
+            for v, lit in zip(ids.tolist(), lits.tolist()):
+                self.lit[f][j][v] = lit
+                self.cand[f][v].append((j, lit))
+        Ts = seed_rotations(pair, d[0], d[1], rotations)
+        tv = self.new(len(Ts))
+        self.add(tv)
+        for a in range(len(tv)):
+            for b in range(a + 1, len(tv)):
+                self.add([-tv[a], -tv[b]])
+        for c, T in enumerate(Ts):  # x0[v] <-> x1[T v] under rotation c
+            for f, mapped in ((0, T.fwd(pts[0])), (1, T.inv(pts[1]))):
+                other = self.lit[1 - f][j]
+                there = gather(self.idx[1 - f], mapped, -1)
+                for v, w in zip(self.idx[f][tuple(pts[f].T)].tolist(), there.tolist()):
+                    lw = other.get(w) if w >= 0 else None
+                    self.add([-tv[c], -self.lit[f][j][v]] + ([lw] if lw else []))
+        self.options.append(Ts)
+        self.tvars.append(tv)
+        # connected: the seed, and every other voxel has a neighbour closer to it
+        own = self.lit[0][j]
+        s = int(self.idx[0][tuple(pair.voxel0)])
+        self.add([own[s]])
+        dims = np.array(self.occ[0].shape)
+        for p in pts[0]:
+            v = int(self.idx[0][tuple(p)])
+            if v == s:
+                continue
+            q = p + DIR_VECTORS
+            q = q[np.all((q >= 0) & (q < dims), axis=1)]
+            closer = q[(d[0][tuple(q.T)] >= 0) & (d[0][tuple(q.T)] < d[0][tuple(p)])]
+            self.add([-own[v]] + [own[int(self.idx[0][tuple(u)])] for u in closer])
+        self._size(list(own.values()))
+
+    def _size(self, lits: list[int]):
+        from pysat.card import CardEnc, EncType
+
+        for enc, bound in ((CardEnc.atleast, self.lo), (CardEnc.atmost, self.hi)):
+            if enc is CardEnc.atmost and bound >= len(lits):
+                continue
+            cnf = enc(lits, bound=bound, top_id=self.top, encoding=EncType.seqcounter)
+            self.top = max(self.top, cnf.nv)
+            self.clauses.extend(cnf.clauses)
+
+    def _exclusive(self, f: int, notice: np.ndarray):
+        nt = notice[tuple(self.vox[f].T)]
+        w = np.rint(nt * NOTICE_STEPS).astype(int)
+        w[(nt > 0) & (w == 0)] = 1
+        self.forced = getattr(self, "forced", 0)
+        for v, c in enumerate(self.cand[f]):
+            lits = [lit for _, lit in c]
+            for a in range(len(lits)):
+                for b in range(a + 1, len(lits)):
+                    self.add([-lits[a], -lits[b]])
+            if w[v] == 0:
+                continue
+            if not lits:  # no piece can reach it: deleted whatever happens
+                self.forced += int(w[v])
+                continue
+            dl = int(self.new(1)[0])  # dl <-> v in no piece
+            self.add([dl] + lits)
+            for lit in lits:
+                self.add([-dl, -lit])
+            self.cost += [dl] * int(w[v])
+
+    # -- disassembly per form
+    def _order(self, f: int):
+        m = self.m
+        D = self.new(m * 7).reshape(m, 7)  # a direction, or column 6: the piece that stays
+        for j in range(m):
+            self.add(D[j])
+            for a in range(7):
+                for b in range(a + 1, 7):
+                    self.add([-D[j, a], -D[j, b]])
+        stays = D[:, 6].tolist()
+        self.add(stays)
+        for a in range(m):
+            for b in range(a + 1, m):
+                self.add([-stays[a], -stays[b]])
+        B = np.zeros((m, m), dtype=np.int64)  # B[a, b]: a leaves before b
+        for a in range(m):
+            for b in range(a + 1, m):
+                B[a, b] = self.new(1)[0]
+                B[b, a] = -B[a, b]
+        for a in range(m):
+            for b in range(m):
+                if a == b:
+                    continue
+                self.add([-stays[a], B[b, a]])
+                for c in range(m):
+                    if c != a and c != b:
+                        self.add([-B[a, b], -B[b, c], B[a, c]])
+        if not hasattr(self, "D"):
+            self.D, self.B = [None, None], [None, None]
+        self.D[f], self.B[f] = D, B
+
+    def _removal(self, f: int):
+        """A voxel of piece j leaving along d before piece j2 has no voxel of j2 on its ray."""
+        cand, idx, vox, D, B = self.cand[f], self.idx[f], self.vox[f], self.D[f], self.B[f]
+        dims = np.array(idx.shape)
+        steps = np.arange(1, int(dims.max()) + 1)[:, None]
+        for v in range(len(vox)):
+            if not cand[v]:
+                continue
+            for d in range(6):
+                ray = vox[v] + steps * DIR_VECTORS[d]
+                ray = ray[np.all((ray >= 0) & (ray < dims), axis=1)]
+                ahead = idx[tuple(ray.T)]
+                for u in ahead[ahead >= 0].tolist():
+                    for j2, l2 in cand[u]:
+                        for j, lit in cand[v]:
+                            if j != j2:
+                                self.add([-lit, -D[j, d], -l2, -B[j, j2]])
+
+    # -- generalized interlocking per form
+    def _interlocking(self, f: int):
+        m, cand, idx, vox = self.m, self.cand[f], self.idx[f], self.vox[f]
+        dims = np.array(idx.shape)
+        E = [{} for _ in range(3)]  # E[axis][(a, b)]: a voxel of a has its +axis neighbour in b
+        for ax in range(3):
+            q = vox.copy()
+            q[:, ax] += 1
+            ok = q[:, ax] < dims[ax]
+            up = np.full(len(vox), -1)
+            up[ok] = idx[tuple(q[ok].T)]
+            contacts: dict = {}
+            for v in np.flatnonzero(up >= 0).tolist():
+                for a, la in cand[v]:
+                    for b, lb in cand[up[v]]:
+                        if a != b:
+                            z = int(self.new(1)[0])
+                            self.add([-z, la])
+                            self.add([-z, lb])
+                            contacts.setdefault((a, b), []).append(z)
+            for key, zs in contacts.items():
+                e = int(self.new(1)[0])
+                self.add([-e] + zs)
+                E[ax][key] = e
+
+        def blocked(d, a, b):  # b blocks a along d
+            key = (a, b) if d % 2 == 0 else (b, a)
+            return E[d // 2].get(key, False)
+
+        for d1, d2 in DIR_PAIRS:
+            U = {}
+            for a in range(m):
+                for b in range(m):
+                    lits = [x for x in (blocked(d1, a, b), blocked(d2, a, b)) if a != b and x]
+                    if len(lits) == 1:
+                        U[(a, b)] = lits[0]
+                    elif lits:
+                        u = int(self.new(1)[0])
+                        self.add([-u] + lits)
+                        U[(a, b)] = u
+            for a in range(m):  # implied: every piece is held along d1 or d2
+                self.add([U[(a, b)] for b in range(m) if (a, b) in U])
+            self._reach(lambda i, j, U=U: U.get((i, j), False), list(range(m)), 0, list(range(m)))
+
+    # -- reading a model
+    def piece_literals(self, j: int) -> list[int]:
+        return list(self.lit[0][j].values()) + list(self.lit[1][j].values())
+
+    def decode(self, val: np.ndarray) -> State:
+        """The state of model `val` (val[l] True for a true literal l)."""
+        labs = []
+        for f in (0, 1):
+            g = np.where(self.occ[f], DELETED, EMPTY).astype(np.int16)
+            for j in range(self.m):
+                on = [v for v, lit in self.lit[f][j].items() if val[lit]]
+                g[tuple(self.vox[f][on].T)] = j + 1
+            labs.append(g)
+        dirs = [[int(np.flatnonzero(val[self.D[f][j]])[0]) for j in range(self.m)] for f in (0, 1)]
+        orders = []
+        for f in (0, 1):
+            B = self.B[f]
+
+            def before(a, b, B=B):
+                return bool(val[B[a, b]]) if B[a, b] > 0 else not val[-B[a, b]]
+
+            seq = sorted(
+                range(self.m), key=lambda a: sum(before(b, a) for b in range(self.m) if b != a)
+            )
+            orders.append([(j + 1, dirs[f][j]) for j in seq[:-1]])
+        pieces = []
+        for j in range(self.m):
+            c = int(np.flatnonzero(val[self.tvars[j]])[0])
+            pieces.append(PieceRecord(j + 1, self.options[j][c], (dirs[0][j] % 6, dirs[1][j] % 6)))
+        return State(labs, pieces, orders=(orders[0], orders[1]))
+
+
+@dataclass
+class SolveStats:
+    variables: int = 0
+    clauses: int = 0
+    build_s: float = 0.0
+    first_s: float = 0.0
+    improve_s: float = 0.0
+    conflicts: int = 0
+    first_cost: int | None = None
+    cost: int | None = None
+    steps: int = 0
+    improved: int = 0
+    stopped_by_deadline: bool = False
+    outcome: str = ""
+    trajectory: list = field(default_factory=list)  # (step, cost) after each improvement
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+class Deadline(Exception):
+    """The run's time limit passed before a first puzzle was found."""
+
+
+def solve(
+    f: PlanFormula,
+    *,
+    first_conflicts: int,
+    lns_steps: int,
+    lns_pieces: int,
+    lns_conflicts: int,
+    rng: np.random.Generator,
+    deadline: float,
+    stats: SolveStats,
+    progress=None,
+) -> State | None:
+    """A first model within `first_conflicts`, then `lns_steps` improvement steps
+    (see the module docstring). None when the formula is unsatisfiable or the
+    budget ran out; raises Deadline when the clock stops the first search."""
+    from pysat.card import ITotalizer
+    from pysat.solvers import Solver
+
+    s = Solver(name=SOLVER, bootstrap_with=f.clauses)
+    try:
+        # prefer voxels in pieces: first models then delete little
+        s.set_phases([lit for j in range(f.m) for lit in f.piece_literals(j)])
+        t0 = time.perf_counter()
+        val = None
+        while stats.conflicts < first_conflicts:
+            if time.monotonic() > deadline:
+                raise Deadline()
+            s.conf_budget(CHUNK_CONFLICTS)
+            res = s.solve_limited()
+            stats.conflicts = int(s.accum_stats().get("conflicts", 0))
+            if res is False:
+                stats.outcome = "unsatisfiable"
+                return None
+            if res:
+                val = _values(s.get_model(), f.top)
+                break
+        stats.first_s = time.perf_counter() - t0
+        if val is None:
+            stats.outcome = "conflict budget"
+            return None
+        cost = int(val[f.cost].sum()) if f.cost else 0
+        stats.first_cost = stats.cost = cost
+        if progress:
+            progress(f"first puzzle, noticeable deletions {cost / NOTICE_STEPS:.1f}")
+        t1 = time.perf_counter()
+        tot = ITotalizer(lits=f.cost, ubound=len(f.cost), top_id=f.top) if f.cost else None
+        if tot is not None:
+            s.append_formula(tot.cnf.clauses)
+        state = f.decode(val)
+        for step in range(lns_steps):
+            if cost == 0 or tot is None:
+                break
+            if time.monotonic() > deadline:
+                stats.stopped_by_deadline = True
+                break
+            stats.steps = step + 1
+            free = _neighbourhood(state, int(rng.integers(f.m)), lns_pieces, rng)
+            fixed = [
+                lit if val[lit] else -lit
+                for j in range(f.m)
+                if j + 1 not in free
+                for lit in f.piece_literals(j)
+            ]
+            s.conf_budget(lns_conflicts)
+            if s.solve_limited(assumptions=fixed + [-tot.rhs[cost - 1]]):
+                val = _values(s.get_model(), f.top)
+                cost = int(val[f.cost].sum())
+                state = f.decode(val)
+                stats.improved += 1
+                stats.trajectory.append((step + 1, cost))
+                if progress:
+                    progress(
+                        f"improving {step + 1}/{lns_steps}, noticeable deletions "
+                        f"{cost / NOTICE_STEPS:.1f}"
+                    )
+        stats.cost = cost
+        stats.conflicts = int(s.accum_stats().get("conflicts", 0))
+        stats.improve_s = time.perf_counter() - t1
+        stats.outcome = "puzzle"
+        return state
+    finally:
+        s.delete()
+
+
+def _values(model, top: int) -> np.ndarray:
+    val = np.zeros(top + 1, dtype=bool)
+    m = np.asarray(model[:top], dtype=np.int64)
+    val[np.abs(m)] = m > 0
+    return val
+
+
+def _neighbourhood(state: State, j: int, k: int, rng: np.random.Generator) -> set[int]:
+    """Piece j+1 and up to k-1 of the pieces within two voxels of it in either form (ids)."""
+    from scipy import ndimage
+
+    near = set()
+    for g in state.lab:
+        around = ndimage.binary_dilation(g == j + 1, FACE6, iterations=2)
+        near |= {int(x) for x in np.unique(g[around]) if x > 0 and x != j + 1}
+    others = sorted(near)
+    rng.shuffle(others)
+    return {j + 1, *others[: k - 1]}
+
+
+def design(inp, params, progress=None) -> tuple[State, dict]:
+    """The planned design of `inp` (search.Inputs) under `params` (Params):
+    up to `params.plan.plans` plans, each with new seeds and a ball one voxel
+    wider, until one formula has a model. Returns the state and the report's
+    `plan` section; raises search.TimeLimit / search.NoSolution (no partial)."""
+    from .plan import make_plan
+    from .search import NoSolution, TimeLimit
+
+    pp = params.plan
+    deadline = time.monotonic() + params.time_limit_s
+    lo = int(np.ceil(params.tree.size_min_m * inp.M))
+    hi = int(np.floor(params.tree.size_max_m * inp.M))
+    radius = pp.ball_radius_voxels or int(np.ceil(1.5 * inp.M ** (1 / 3))) + 1
+    attempts = []
+    for attempt in range(pp.plans):
+        t0 = time.perf_counter()
+        rng = np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=(3, attempt)))
+        plan = make_plan(inp.occ[0], inp.occ[1], inp.m, lo, rng)
+        row = {
+            "attempt": attempt + 1,
+            "ball_radius_voxels": radius + attempt,
+            "chunks": [c.size for c in plan.chunks],
+            "pieces_per_chunk": plan.pieces_per_chunk,
+            "leftover_voxels": list(plan.leftover),
+            "plan_s": round(time.perf_counter() - t0, 3),
+        }
+        attempts.append(row)
+        if len(plan.seeds) < inp.m:
+            row["outcome"] = f"only {len(plan.seeds)} seed pairs"
+            continue
+        if progress:
+            progress(
+                0, f"plan {attempt + 1}: {len(plan.chunks)} common chunks, building the formula"
+            )
+        stats = SolveStats()
+        t1 = time.perf_counter()
+        f = PlanFormula(inp.occ, inp.notice, plan.seeds, radius + attempt, pp.rotations, lo, hi)
+        stats.variables, stats.clauses = f.top, len(f.clauses)
+        stats.build_s = time.perf_counter() - t1
+        if progress:
+            progress(0, f"plan {attempt + 1}: solving ({stats.clauses} clauses)")
+        try:
+            state = solve(
+                f,
+                first_conflicts=pp.first_conflicts,
+                lns_steps=pp.lns_steps,
+                lns_pieces=pp.lns_pieces,
+                lns_conflicts=pp.lns_conflicts,
+                rng=np.random.default_rng(
+                    np.random.SeedSequence(params.seed, spawn_key=(4, attempt))
+                ),
+                deadline=deadline,
+                stats=stats,
+                progress=(lambda note: progress(inp.m, note)) if progress else None,
+            )
+        except Deadline:
+            row.update(stats.to_dict(), outcome="time limit")
+            raise TimeLimit(None) from None
+        row.update(
+            {k: (round(v, 3) if isinstance(v, float) else v) for k, v in stats.to_dict().items()}
+        )
+        if state is not None:
+            return state, {"attempts": attempts}
+        if time.monotonic() > deadline:
+            raise TimeLimit(None)
+    raise NoSolution(None)

@@ -1,0 +1,155 @@
+"""The planned design (design.plan + design.planned): the plan, the formula, the
+improvement steps, and one design end to end through the command."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from dissect.core.grid import boundary
+from dissect.core.verify import verify
+from dissect.solver.design import planned
+from dissect.solver.design.designer import to_puzzle
+from dissect.solver.design.params import Params
+from dissect.solver.design.plan import common_chunks, make_plan, share_pieces, spread_seeds
+from dissect.solver.design.search import make_inputs
+
+
+def _models(a, b, m):
+    return make_inputs(a, b, boundary(a).astype(float), boundary(b).astype(float), m)
+
+
+class _Model:
+    def __init__(self, name, occ):
+        self.name, self.occupancy = name, occ
+
+    def source(self):
+        return {"mesh": self.name}
+
+
+def test_plan_of_a_box_and_its_turned_copy_is_one_chunk():
+    """A 4x2x2 bar and the same bar standing on end: one chunk holds every voxel
+    of both (a rotation maps one onto the other), nothing is left over."""
+    a = np.ones((4, 2, 2), bool)
+    b = np.ones((2, 2, 4), bool)
+    chunks, left0, left1 = common_chunks(a, b, lo=4)
+    assert [c.size for c in chunks] == [16]
+    assert not left0.any() and not left1.any()
+    T = chunks[0].transform
+    img = T.fwd(np.argwhere(a))
+    assert b[tuple(img.T)].all() and len({tuple(p) for p in img}) == 16
+
+
+def test_pieces_are_shared_by_chunk_size():
+    assert share_pieces([16], 4) == [4]
+    assert share_pieces([10, 5, 1], 4) == [2, 1, 1]
+    assert share_pieces([30, 20, 10, 5, 1], 3) == [1, 1, 1, 0, 0]  # only the m largest
+    assert sum(share_pieces([200, 55, 28, 16, 16, 15], 16)) == 16
+
+
+def test_seeds_are_distinct_voxels_of_the_chunk_and_repeatable():
+    mask = np.zeros((6, 6, 3), bool)
+    mask[1:5, 1:5, :] = True
+    s1 = spread_seeds(mask, 5, np.random.default_rng(7))
+    s2 = spread_seeds(mask, 5, np.random.default_rng(7))
+    assert s1 == s2 and len(set(s1)) == 5 and all(mask[s] for s in s1)
+
+
+def test_plan_seed_pairs_map_by_their_chunk():
+    a = np.ones((4, 4, 2), bool)
+    b = np.ones((2, 4, 4), bool)
+    plan = make_plan(a, b, 4, lo=5, rng=np.random.default_rng(0))
+    assert len(plan.seeds) == 4
+    for sp in plan.seeds:
+        assert a[sp.voxel0] and b[sp.voxel1]
+        assert tuple(sp.transform.fwd(np.asarray(sp.voxel0)[None])[0]) == sp.voxel1
+
+
+def _solved(a, b, m, steps, seed=0):
+    inp = _models(a, b, m)
+    params = Params.default(pieces=m, seed=seed, time_limit_s=120).but(lns_steps=steps)
+    state, report = planned.design(inp, params)
+    return inp, state, report
+
+
+def test_formula_gives_a_valid_puzzle_with_congruent_copies():
+    """A 4x4x2 slab and a 2x4x4 wall (the same box turned), 4 pieces: the model
+    is a puzzle both checkers accept, each piece the same shape in both forms."""
+    a = np.ones((4, 4, 2), bool)
+    b = np.ones((2, 4, 4), bool)
+    inp, state, report = _solved(a, b, 4, steps=0)
+    for rec in state.pieces:
+        v0 = np.argwhere(state.lab[0] == rec.id)
+        v1 = {tuple(p) for p in np.argwhere(state.lab[1] == rec.id)}
+        assert {tuple(p) for p in rec.T.fwd(v0)} == v1  # the balance: same voxels, both forms
+    puzzle = to_puzzle(state, (_Model("slab", a), _Model("wall", b)), 8.0, {})
+    assert verify(puzzle)["valid"], verify(puzzle)["reasons"][:3]
+    assert report["attempts"][0]["outcome"] == "puzzle"
+
+
+def test_improvement_steps_never_delete_more_and_keep_it_valid():
+    """An L-shaped block and a box of the same volume: the exact improvement
+    steps (a few pieces re-solved, the rest fixed) only lower the cost."""
+    a = np.zeros((4, 4, 3), bool)
+    a[:, :2, :] = True
+    a[:2, 2:, :] = True  # an L, 36 voxels
+    b = np.ones((3, 4, 3), bool)  # a box, 36 voxels
+    inp, state, report = _solved(a, b, 4, steps=30)
+    row = report["attempts"][-1]
+    costs = [row["first_cost"]] + [c for _, c in row["trajectory"]]
+    assert costs == sorted(costs, reverse=True) and row["cost"] == costs[-1]
+    puzzle = to_puzzle(state, (_Model("l", a), _Model("box", b)), 8.0, {})
+    assert verify(puzzle)["valid"]
+
+
+def test_same_seed_same_pieces():
+    a = np.zeros((4, 4, 3), bool)
+    a[:, :2, :] = True
+    a[:2, 2:, :] = True
+    b = np.ones((3, 4, 3), bool)
+    _, s1, _ = _solved(a, b, 4, steps=10, seed=3)
+    _, s2, _ = _solved(a, b, 4, steps=10, seed=3)
+    assert all(np.array_equal(x, y) for x, y in zip(s1.lab, s2.lab))
+
+
+def test_unsatisfiable_plans_end_in_no_solution():
+    """Four pieces of at least 0.6 M voxels cannot share two tiny bars."""
+    from dissect.solver.design.search import NoSolution
+
+    a = np.zeros((5, 1, 1), bool)
+    a[:, 0, 0] = True
+    b = np.zeros((1, 1, 5), bool)
+    b[0, 0, :] = True
+    inp = _models(a, b, 4)
+    with pytest.raises(NoSolution):
+        planned.design(inp, Params.default(pieces=4, time_limit_s=30).but(plans=1))
+
+
+@pytest.mark.slow
+def test_design_command_end_to_end(tmp_path):
+    """`dissect design` with the default method on the bundled L-block and box."""
+    out = tmp_path / "run"
+    cmd = [
+        sys.executable,
+        "-m",
+        "dissect",
+        "design",
+        "examples/lblock.stl",
+        "examples/box.stl",
+        "--pieces",
+        "4",
+        "-r",
+        "8",
+        "--quiet",
+        "-o",
+        str(out),
+    ]
+    subprocess.run(cmd, check=True, cwd=__file__.rsplit("/tests/", 1)[0])
+    report = json.loads((out / "report.json").read_text())
+    assert report["parameters"]["method"] == "plan"
+    assert report["verify"]["valid"]
+    first = (out / "puzzle.json").read_bytes()
+    subprocess.run(cmd, check=True, cwd=__file__.rsplit("/tests/", 1)[0])
+    assert (out / "puzzle.json").read_bytes() == first  # same seed, same bytes
