@@ -1,0 +1,228 @@
+"""`dissect build`: two meshes -> designed, verified, fabricated, simulated
+and documented puzzle, in one directory.
+
+Stages run in order - design, verify, fab, sim, manual - and the run stops at
+the first one that fails, with one line naming the stage and what to change;
+the outputs of the stages before it stay. Every stage writes atomically, so
+Ctrl-C never leaves a half-written file. When the design replaces the
+puzzle.json of an earlier build in the same directory, that build's fab/,
+sim/, sim.json and manual/ are removed first: they belong to the old puzzle.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from dissect.core.errors import DissectError
+from dissect.core.progress import Progress
+from dissect.solver.design.params import Params
+from dissect.solver.design.portfolio import PortfolioParams
+
+STAGES = ("design", "verify", "fab", "sim", "manual")
+
+
+class StageFailure(DissectError):
+    """A stage failed; exit_code is the stage's (2 bad input, 1 failure)."""
+
+    def __init__(self, stage: str, message: str, exit_code: int, result=None):
+        super().__init__(f"{stage}: {message}")
+        self.exit_code = exit_code
+        self.stage = stage
+        self.result = result  # the BuildResult so far (what the earlier stages gave)
+
+
+@dataclass(frozen=True)
+class BuildParams:
+    """What `build` makes: the design's parameters and inputs (section 3's
+    resolution and up axes), and the print job's (printer profile, voxel
+    edge, clearance; None: the profile's), whether the manual animates
+    the reconfiguration, the design's seed portfolio (design.portfolio: more
+    than one job runs seeds in parallel) and the simulator's parameters
+    (dissect.sim.model.SimParams; None: its defaults)."""
+
+    design: Params
+    printer: str
+    resolution: int = 16
+    up_a: str = "z"
+    up_b: str = "z"
+    voxel_size_mm: float = 8.0
+    clearance_mm: float | None = None
+    gif: bool = False
+    portfolio: PortfolioParams = field(default_factory=PortfolioParams)
+    sim: object = None  # dissect.sim.model.SimParams | None
+
+
+@dataclass
+class BuildResult:
+    seconds: dict = field(default_factory=dict)
+    puzzle: object = None
+    report: dict | None = None
+    manifest: dict | None = None
+    sim: dict | None = None
+    manual: dict | None = None
+
+
+def _bar(stage: str, quiet: bool, watch=None) -> tuple[Progress, callable]:
+    n = STAGES.index(stage) + 1
+    bar = Progress(f"[{n}/{len(STAGES)} {stage}]", quiet=quiet)
+    if watch:
+        watch(stage, 0, 0, "")
+
+    def cb(done, total, note=""):
+        bar.total = total
+        bar.update(done, note=note)
+        if watch:
+            watch(stage, done, total, note)
+
+    return bar, cb
+
+
+DOWNSTREAM = ("fab", "sim", "sim.json", "manual")  # what the stages after design write into DIR
+
+
+def _drop_downstream(out: Path) -> None:
+    """Remove the fab/sim/manual outputs of an earlier build in `out` once a
+    new design has replaced its puzzle.json: they describe another puzzle,
+    and a later stage that fails must not leave them beside the new one."""
+    from dissect.core.io import remove_path
+
+    for name in DOWNSTREAM:
+        remove_path(out / name)
+
+
+def build(
+    mesh_a,
+    mesh_b,
+    params: BuildParams,
+    out_dir,
+    *,
+    quiet: bool = False,
+    voxelized=None,
+    watch=None,
+) -> BuildResult:
+    """Run the five stages on two meshes into `out_dir`; raises StageFailure
+    naming the first stage that failed (its outputs, and the earlier ones', stay;
+    its `result` is the BuildResult so far). voxelized: the meshes' voxel models
+    when the caller has them (dissect.batch on a cluster); watch(stage, done,
+    total, note): the progress of each stage (dissect.batch)."""
+    from dissect.core.io import staged_output, write_json_atomic
+    from dissect.core.verify import verify
+    from dissect.fab.pipeline import run_fab
+    from dissect.fab.profiles import load as load_printer
+    from dissect.manual import write_manual
+    from dissect.sim.runner import simulate
+    from dissect.solver.design.run import run_design
+
+    out = Path(out_dir)
+    bp, dp = params, params.design
+    load_printer(bp.printer)  # an unknown printer fails now, not after the design
+    res = BuildResult()
+
+    def timed(stage, fn):
+        t = time.perf_counter()
+        try:
+            value = fn()
+        except DissectError as exc:
+            res.seconds[stage] = time.perf_counter() - t
+            msg = str(exc)
+            raise StageFailure(stage, msg, exc.exit_code, res) from None
+        res.seconds[stage] = time.perf_counter() - t
+        return value
+
+    before = (out / "puzzle.json").read_bytes() if (out / "puzzle.json").is_file() else None
+    bar, cb = _bar("design", quiet, watch)
+    many = bp.portfolio.many  # a portfolio shows one line per seed
+    d = timed(
+        "design",
+        lambda: run_design(
+            mesh_a,
+            mesh_b,
+            dp,
+            resolution=bp.resolution,
+            up_a=bp.up_a,
+            up_b=bp.up_b,
+            voxel_size_mm=bp.voxel_size_mm,
+            out_dir=out,
+            quiet=quiet or not many,
+            progress=cb,
+            portfolio=bp.portfolio,
+            voxelized=voxelized,
+        ),
+    )
+    bar.close()
+    res.report = d.report
+    if d.puzzle is None:
+        raise StageFailure(
+            "design",
+            f"no puzzle ({d.failure}); try more `pieces`, a higher "
+            "`resolution`, another `seed` or a longer `time_limit_s`"
+            + (f" (partial result in {out}/partial/)" if d.partial is not None else ""),
+            1,
+            res,
+        )
+    res.puzzle = d.puzzle
+    if before is not None and (out / "puzzle.json").read_bytes() != before:
+        _drop_downstream(out)
+
+    rep = timed("verify", lambda: verify(d.puzzle))
+    if not rep["valid"]:
+        raise StageFailure("verify", "the designed puzzle is invalid: " + rep["reasons"][0], 1, res)
+
+    bar, cb = _bar("fab", quiet, watch)
+    res.manifest = timed(
+        "fab",
+        lambda: run_fab(
+            d.puzzle,
+            bp.printer,
+            out / "fab",
+            voxel_size_mm=bp.voxel_size_mm,
+            clearance_mm=bp.clearance_mm,
+            progress=cb,
+        ),
+    )
+    bar.close()
+
+    bar, cb = _bar("sim", quiet, watch)
+
+    def run_sim():
+        with staged_output(out / "sim") as tmp:
+            # the seed that made the puzzle (the winner of a portfolio)
+            report = simulate(
+                d.puzzle,
+                params=bp.sim,
+                seed=d.puzzle.meta.get("seed", dp.seed),
+                progress=cb,
+                out_dir=tmp,
+            )
+        write_json_atomic(out / "sim.json", report)
+        return report
+
+    res.sim = timed("sim", run_sim)
+    bar.close()
+    if not res.sim["steady"]:
+        bad = [f for f in res.sim["forms"] if not f["steady"]]
+        what = "; ".join(f"{f['name']}: {(f.get('failures') or ['not steady'])[0]}" for f in bad)
+        raise StageFailure(
+            "sim",
+            f"not steady ({what}); the puzzle is generalized interlocking but the "
+            "fit may be too loose: see docs/sim.md, or design again with another `seed`",
+            1,
+            res,
+        )
+
+    bar, cb = _bar("manual", quiet, watch)
+    res.manual = timed(
+        "manual",
+        lambda: write_manual(
+            d.puzzle,
+            out / "manual",
+            fab_dir=out / "fab",
+            sim_report=res.sim,
+            gif=bp.gif,
+            progress=cb,
+        ),
+    )
+    bar.close()
+    return res
