@@ -6,8 +6,9 @@ checkers (ours and, when ../shared/tools/verify_puzzle.py exists, the
 independent one). Prints a markdown table and, with --write, replaces the
 design section of docs/benchmarks.md.
 
-Usage: python bench/design_bench.py [--seeds 5] [--time-limit 60] [--jobs 2]
-       [--pairs sofa-chair,torus-cube,...] [--write]
+Usage: python bench/design_bench.py [--seeds 5] [--time-limit 600] [--jobs 2]
+       [--method plan|paper] [--pairs sofa-chair,torus-cube,...] [--write]
+Each valid puzzle is also run through `dissect sim` (its verdict per form).
 Meshes come from ../shared/meshes (not shipped: several are not free to copy).
 """
 
@@ -68,7 +69,7 @@ PAIRS = {
 }
 
 
-def run_one(name: str, seed: int, time_limit: float) -> dict:
+def run_one(name: str, seed: int, time_limit: float, method: str = "plan") -> dict:
     sys.path.insert(0, str(ROOT))
     from dissect.core.puzzle import save
     from dissect.solver.design.designer import design_models
@@ -83,12 +84,12 @@ def run_one(name: str, seed: int, time_limit: float) -> dict:
         best["depth"] = max(best["depth"], depth)
 
     t = time.perf_counter()
-    r = design_models(
-        a, b, Params.default(pieces=m, seed=seed, time_limit_s=time_limit), progress=progress
-    )
+    params = Params.default(pieces=m, seed=seed, time_limit_s=time_limit, method=method)
+    r = design_models(a, b, params, progress=progress)
     row = {
         "pair": name,
         "seed": seed,
+        "method": method,
         "seconds": round(time.perf_counter() - t, 1),
         "dims": [list(a.occupancy.shape), list(b.occupancy.shape)],
         "voxels": [a.voxels, b.voxels],
@@ -96,91 +97,115 @@ def run_one(name: str, seed: int, time_limit: float) -> dict:
         "deepest": best["depth"],
         "pieces": m,
         "failure": r.failure or None,
-        "report": {k: r.report.get(k) for k in ("seconds", "piece_sizes", "appearance")},
+        "report": {k: r.report.get(k) for k in ("seconds", "piece_sizes", "appearance", "plan")},
     }
-    if r.puzzle is not None and REFERENCE.exists():
+    if r.puzzle is not None:
         with tempfile.TemporaryDirectory() as d:
             p = Path(d) / "puzzle.json"
             save(r.puzzle, p)
-            ref = subprocess.run(
-                [sys.executable, str(REFERENCE), str(p)], capture_output=True, text=True
+            if REFERENCE.exists():
+                ref = subprocess.run(
+                    [sys.executable, str(REFERENCE), str(p)], capture_output=True, text=True
+                )
+                row["reference_valid"] = ref.returncode == 0
+            t = time.perf_counter()
+            cmd = [sys.executable, "-m", "dissect", "sim", str(p), "--json"]
+            sim = subprocess.run(
+                cmd + ["--drops", str(SIM_DROPS)], capture_output=True, text=True, cwd=ROOT
             )
-            row["reference_valid"] = ref.returncode == 0
+            row["sim_s"] = round(time.perf_counter() - t, 1)
+            try:
+                rep = json.loads(sim.stdout)
+                row["sim"] = {f["name"]: bool(f["steady"]) for f in rep["forms"]}
+            except (ValueError, KeyError, TypeError):
+                row["sim"] = {"error": (sim.stderr or sim.stdout).strip()[-200:]}
     return row
+
+
+SIM_DROPS = 4  # drops per floor in the benchmark's steadiness check (dissect sim's default: 8)
+
+
+def _first_s(row) -> float | None:
+    """Seconds to the first valid puzzle (planned design: plan + formula + first model)."""
+    plan = row["report"].get("plan")
+    if not row["valid"]:
+        return None
+    if not plan:
+        return row["seconds"]
+    return sum(
+        a.get("plan_s", 0) + a.get("build_s", 0) + a.get("first_s", 0) for a in plan["attempts"]
+    )
+
+
+def _median(xs):
+    xs = sorted(xs)
+    return xs[len(xs) // 2] if xs else None
 
 
 def table(rows: list[dict], seeds: int, time_limit: float) -> str:
     out = [
-        f"| pair | m | grids (ours) | valid / {seeds} seeds | deepest piece | holes after post-processing "
-        f"(share of boundary) | construction + post s | paper (res, min) |",
-        "|---|---:|---|---:|---:|---|---:|---|",
+        f"| pair | m | grids (ours) | valid / {seeds} seeds | holes after post-processing, "
+        "A / B (share of boundary, median [max]) | first valid s (median) | total s (median) | "
+        "steady in sim (forms) | paper (res, min) |",
+        "|---|---:|---|---:|---|---:|---:|---|---|",
     ]
     for name in PAIRS:
         rs = [r for r in rows if r["pair"] == name]
         if not rs:
             continue
-        ok = [r for r in rs if r["valid"]]
-        both = [r for r in ok if r.get("reference_valid", True)]
-        holes, secs = [], []
+        ok = [r for r in rs if r["valid"] and r.get("reference_valid", True)]
+        holes = [[], []]
         for r in ok:
-            ap = r["report"]["appearance"]
-            holes.append(
-                max(
-                    100
-                    * f["after_postprocess"]["deleted_boundary"]
-                    / max(1, f["after_postprocess"]["boundary_voxels"])
-                    for f in ap
-                )
-            )
-            secs.append(sum(r["report"]["seconds"].values()))
+            for k, f in enumerate(r["report"]["appearance"]):
+                af = f["after_postprocess"]
+                holes[k].append(100 * af["deleted_boundary"] / max(1, af["boundary_voxels"]))
+        hole_txt = " / ".join(f"{_median(h):.1f} % [{max(h):.1f}]" for h in holes) if ok else "-"
+        firsts = [x for x in (_first_s(r) for r in ok) if x is not None]
+        steady = sum(sum(v is True for v in r.get("sim", {}).values()) for r in ok)
         dims = " - ".join("x".join(map(str, d)) for d in rs[0]["dims"])
         paper = PAIRS[name]
+        total = (
+            "%.0f" % _median([r["seconds"] for r in ok]) if ok else f"> {time_limit:.0f} (limit)"
+        )
         out.append(
-            f"| {name} | {paper[5]} | {dims} ({rs[0]['voxels'][0]} vox) | {len(both)} | "
-            f"{max(r['deepest'] for r in rs)} of {paper[5] - 1} | "
-            f"{'max %.1f %%' % max(holes) if holes else '-'} | "
-            f"{'median %.0f' % sorted(secs)[len(secs) // 2] if secs else f'> {time_limit:.0f} (limit)'} | "
-            f"{paper[6]}, {paper[7]:.1f} |"
+            f"| {name} | {paper[5]} | {dims} ({rs[0]['voxels'][0]} vox) | {len(ok)} | {hole_txt} | "
+            f"{'%.0f' % _median(firsts) if firsts else '-'} | {total} | "
+            f"{f'{steady} of {2 * len(ok)}' if ok else '-'} | {paper[6]}, {paper[7]:.1f} |"
         )
     return "\n".join(out)
 
 
-# What the table means against issue 3's targets; the numbers in braces come from the rows.
-TARGETS = """Targets (issue 3): every pair valid for at least 4 of 5 seeds, deleted boundary voxels after
-post-processing at most 3 % per form, construction + post-processing at most 60 s. Measured: {valid} of
-{runs} runs valid within {limit:.0f} s, so every target is missed on every pair, by the whole margin. The
-construction tree gets {lo:.0f}-{hi:.0f} % of the pieces placed (column "deepest piece") and then backtracks
-until the limit. Why: most candidates stall in co-expansion below 0.6 M (bunny-cube seed 0, 40 s: 1122 of
-1560; teapot-snail seed 0, 60 s, depths 18-21: 680 of 749), because along the tree the two remaining
-volumes drift apart (torus-cube: 0.58 of the voxels outside the best overlap at the start, 0.44 after 6
-pieces, 0.57-0.73 after 10) until there is no room left for a whole piece: on the deepest teapot-snail
-state (4 pieces left, 229 and 245 voxels) none of the 96 best alignments, in any of the 6 directions,
-leaves a common region of 0.6 M voxels that a piece could take without a noticeable deletion, and the
-exact end game (the last <= 4 pieces as one SAT formula, solver/endgame_exact.py) proves its formula
-unsatisfiable under the whole-volume alignments even with unlimited deletions. This run includes the
-region seeds (coseeding.region_seeds: seeds in such common regions over all alignments when paired seeds
-give too few valid pieces). Against the previous run of this benchmark without them (2026-12-13), the
-deepest piece went sofa-chair 12 -> 12, torus-cube 11 -> 11, bunny-cube 15 -> 16, stool-dinosaur 6 -> 10 (its
-tree was exhausted in 17-22 s before), bowl-bottle 10 -> 15, duck-teapot 15 -> 17, teapot-snail 20 -> 21; they
-do not stop the drift. Tried without a valid puzzle (docs/solver.md,
-all selectable): seeding on the skins first, backjumping, restarts, deletion budgets up to 13x the paper's, pieces at the
-full fair share, bounding the volume left, ranking children by the room they leave, unequal volumes with a
-free interior to delete, 4x and 10x the paper's weight on F3, letting co-expansion cut R apart, 600 s
-instead of 60; each moves the deepest piece by about one. Longer runs (seed 0): sofa-chair 7200 s reaches 13
-of 15 (13 at 573 s, 12502 nodes), torus-cube 2400 s without the exact end game 12 of 13 (at 31 s, 7109 nodes):
-depth-first search stays below the same dead nodes. With 20 or 24 pieces instead of the paper's 16 and 14,
-the tree still stops 3-6 pieces before the end, where the exact end game refutes the states mostly on
-generalized interlocking of the last pieces with the placed ones. What would close it: a construction step that keeps the
-two remainders alike, e.g. choosing a window of the next pieces together, which the exact formula cannot
-yet do at these sizes (6 pieces left: no answer in 300000 conflicts, 127 s). Small pairs (tests/test_design.py,
-examples/) design in seconds."""
+def time_table(rows: list[dict]) -> str:
+    """Median seconds per step of the planned design, per pair (valid runs)."""
+    out = [
+        "| pair | plan | formula | first puzzle | improvement | post-processing | sim |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for name in PAIRS:
+        rs = [r for r in rows if r["pair"] == name and r["valid"] and r["report"].get("plan")]
+        if not rs:
+            continue
+        keys = ("plan_s", "build_s", "first_s", "improve_s")
+        cols = {
+            k: [sum(a.get(k, 0) for a in r["report"]["plan"]["attempts"]) for r in rs] for k in keys
+        }
+        post = [r["report"]["seconds"].get("postprocess", 0) for r in rs]
+        sim = [r.get("sim_s", 0) for r in rs]
+        vals = [_median(cols[k]) for k in keys] + [_median(post), _median(sim)]
+        out.append(f"| {name} | " + " | ".join(f"{v:.1f}" for v in vals) + " |")
+    return "\n".join(out)
+
+
+# Hand-written reading of the last run (docs/benchmarks.md shows it under the tables).
+NOTES = """(no run yet)"""
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=5)
-    ap.add_argument("--time-limit", type=float, default=60.0)
+    ap.add_argument("--time-limit", type=float, default=600.0)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--method", choices=("plan", "paper"), default="plan")
     ap.add_argument("--pairs", default=",".join(PAIRS))
     ap.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     ap.add_argument("--json", metavar="FILE", help="also write the raw rows")
@@ -200,35 +225,35 @@ def main():
         with ProcessPoolExecutor(a.jobs) as ex:
             rows = list(
                 ex.map(
-                    run_one, [j[0] for j in jobs], [j[1] for j in jobs], [a.time_limit] * len(jobs)
+                    run_one,
+                    [j[0] for j in jobs],
+                    [j[1] for j in jobs],
+                    [a.time_limit] * len(jobs),
+                    [a.method] * len(jobs),
                 )
             )
     text = table(rows, a.seeds, a.time_limit)
-    print(text)
+    times = time_table(rows)
+    print(text + "\n\n" + times)
     if a.json:
         Path(a.json).write_text(json.dumps(rows, indent=1))
     if a.write:
         doc = ROOT / "docs" / "benchmarks.md"
+        method = rows[0].get("method", "paper") if rows else a.method
         head = (
             f"## Designer on the paper's pairs — `bench/design_bench.py` ({date.today()})\n\n"
-            f"{a.seeds} seeds per pair, {a.time_limit:.0f} s time limit each, {a.jobs} jobs on "
-            f"{platform.machine()} (2 cores). 'valid' counts puzzles accepted by both checkers.\n\n"
+            f"`--method {method}`, {a.seeds} seeds per pair, {a.time_limit:.0f} s time limit each, "
+            f"{a.jobs} jobs on {platform.machine()} (2 cores). 'valid' counts puzzles accepted by "
+            f"both checkers; each valid puzzle then goes through `dissect sim` ({SIM_DROPS} drops "
+            "per floor; steady = every shake and blanket drop).\n\n"
         )
-        reach = [100 * r["deepest"] / (r["pieces"] - 1) for r in rows]
-        best = {}
-        for r, x in zip(rows, reach):
-            best[r["pair"]] = max(best.get(r["pair"], 0), x)
         section = (
             head
             + text
+            + "\n\nSeconds per step (median over the valid runs):\n\n"
+            + times
             + "\n\n"
-            + TARGETS.format(
-                valid=sum(r["valid"] for r in rows),
-                runs=len(rows),
-                limit=a.time_limit,
-                lo=min(best.values()),
-                hi=max(best.values()),
-            )
+            + NOTES
             + "\n"
         )
         s = doc.read_text()

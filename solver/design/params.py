@@ -149,9 +149,10 @@ class PlanParams:
     rotations: int = 8  # rotations about its seed pair each piece may take
     plans: int = 3  # plans (new seeds, wider balls) tried before giving up
     first_conflicts: int = 400000  # conflicts for a first puzzle, per plan
-    lns_steps: int = 150  # improvement steps: re-solve a few pieces, the rest fixed
+    lns_steps: int = 300  # improvement steps: re-solve a few pieces, the rest fixed
     lns_pieces: int = 5  # ... pieces freed per step (one and its neighbours)
     lns_conflicts: int = 3000  # ... conflicts per step
+    lns_patience: int = 50  # ... stop after this many steps without a gain
 
     def __post_init__(self):
         for name in ("rotations", "plans", "lns_pieces"):
@@ -311,6 +312,7 @@ _FORMAT_ORDER = (
     "lns_steps",
     "lns_pieces",
     "lns_conflicts",
+    "lns_patience",
 )
 _GROUP_OF = {"pieces": "", "seed": "", "time_limit_s": "", "method": ""}
 _GROUP_OF.update(

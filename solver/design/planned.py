@@ -339,13 +339,14 @@ def solve(
     lns_steps: int,
     lns_pieces: int,
     lns_conflicts: int,
+    patience: int,
     rng: np.random.Generator,
     deadline: float,
     stats: SolveStats,
     progress=None,
 ) -> State | None:
-    """A first model within `first_conflicts`, then `lns_steps` improvement steps
-    (see the module docstring). None when the formula is unsatisfiable or the
+    """A first model within `first_conflicts`, then up to `lns_steps` improvement
+    steps, stopping after `patience` steps without a gain (see the module docstring). None when the formula is unsatisfiable or the
     budget ran out; raises Deadline when the clock stops the first search."""
     from pysat.card import ITotalizer
     from pysat.solvers import Solver
@@ -381,14 +382,15 @@ def solve(
         if tot is not None:
             s.append_formula(tot.cnf.clauses)
         state = f.decode(val)
+        last_gain = 0
         for step in range(lns_steps):
-            if cost == 0 or tot is None:
+            if cost == 0 or tot is None or step - last_gain >= patience:
                 break
             if time.monotonic() > deadline:
                 stats.stopped_by_deadline = True
                 break
             stats.steps = step + 1
-            free = _neighbourhood(state, int(rng.integers(f.m)), lns_pieces, rng)
+            free = _neighbourhood(state, _centre(state, f.m, rng), lns_pieces, rng)
             fixed = [
                 lit if val[lit] else -lit
                 for j in range(f.m)
@@ -401,6 +403,7 @@ def solve(
                 cost = int(val[f.cost].sum())
                 state = f.decode(val)
                 stats.improved += 1
+                last_gain = step + 1
                 stats.trajectory.append((step + 1, cost))
                 if progress:
                     progress(
@@ -421,6 +424,22 @@ def _values(model, top: int) -> np.ndarray:
     m = np.asarray(model[:top], dtype=np.int64)
     val[np.abs(m)] = m > 0
     return val
+
+
+def _centre(state: State, m: int, rng: np.random.Generator) -> int:
+    """The piece (index) a step re-solves around: mostly one next to a deleted
+    voxel of either form (where the cost is), sometimes any piece."""
+    from scipy import ndimage
+
+    if rng.random() < 0.3:
+        return int(rng.integers(m))
+    near = []
+    for g in state.lab:
+        holes = ndimage.binary_dilation(g == DELETED, FACE6)
+        near += [int(x) for x in np.unique(g[holes]) if x > 0]
+    if not near:
+        return int(rng.integers(m))
+    return sorted(set(near))[int(rng.integers(len(set(near))))] - 1
 
 
 def _neighbourhood(state: State, j: int, k: int, rng: np.random.Generator) -> set[int]:
@@ -484,6 +503,7 @@ def design(inp, params, progress=None) -> tuple[State, dict]:
                 lns_steps=pp.lns_steps,
                 lns_pieces=pp.lns_pieces,
                 lns_conflicts=pp.lns_conflicts,
+                patience=pp.lns_patience,
                 rng=np.random.default_rng(
                     np.random.SeedSequence(params.seed, spawn_key=(4, attempt))
                 ),

@@ -42,11 +42,16 @@ def run_design(
     def on_progress(depth, stats):
         # the tree reports its statistics, the planned design a note on its phase
         if isinstance(stats, str):
-            bar.update(depth, note=stats)
+            note = stats
         else:
-            bar.update(depth, note=f"backtracks {stats.backtracks} candidates {stats.candidates}")
+            note = f"backtracks {stats.backtracks} candidates {stats.candidates}"
+        bar.update(depth, note=note)
         if progress:
-            progress(depth, params.pieces, f"{depth} of {params.pieces} pieces")
+            progress(
+                depth,
+                params.pieces,
+                note if isinstance(stats, str) else f"{depth} of {params.pieces} pieces",
+            )
 
     res = design_models(
         a,
