@@ -346,8 +346,9 @@ def solve(
     progress=None,
 ) -> State | None:
     """A first model within `first_conflicts`, then up to `lns_steps` improvement
-    steps, stopping after `patience` steps without a gain (see the module docstring). None when the formula is unsatisfiable or the
-    budget ran out; raises Deadline when the clock stops the first search."""
+    steps, stopping after `patience` steps without a gain (see the module
+    docstring). None when the formula is unsatisfiable or the budget ran out;
+    raises Deadline when the clock stops the first search."""
     from pysat.card import ITotalizer
     from pysat.solvers import Solver
 
