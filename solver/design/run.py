@@ -70,12 +70,17 @@ def run_design(
 
     def on_progress(depth, stats):
         # the tree reports its statistics, the planned design a note on its phase (PlanProgress)
-        if isinstance(stats, Stats):
-            bar.update(depth, note=f"backtracks {stats.backtracks} candidates {stats.candidates}")
-        else:
-            bar.update(depth, note=str(stats))
+        tree = isinstance(stats, Stats)
+        note = (
+            f"backtracks {stats.backtracks} candidates {stats.candidates}" if tree else str(stats)
+        )
+        bar.update(depth, note=note)
         if progress:
-            progress(depth, params.pieces, f"{depth} of {params.pieces} pieces")
+            progress(
+                depth,
+                params.pieces,
+                f"{depth} of {params.pieces} pieces" if tree else note,
+            )
 
     res = design_models(
         a, b, params, voxel_size_mm=voxel_size_mm, progress=on_progress, extra_meta=meta
