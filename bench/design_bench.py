@@ -126,7 +126,7 @@ def run_one(report, name: str, seed: int, time_limit: float, method: str = "plan
 def run_all(
     jobs, time_limit: float, workers: int, cluster=None, method: str = "plan"
 ) -> list[dict]:
-    """Every (pair, seed) on the workers of dissect.workers (the pool of the
+    """Every (pair, seed) on the workers of dissect.core.workers (the pool of the
     seed portfolio: local processes, or Ray tasks with --cluster)."""
     sys.path.insert(0, str(ROOT))
     from dissect.core.workers import open_pool

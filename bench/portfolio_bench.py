@@ -10,9 +10,15 @@ P(no puzzle within the limit) = (1 - p)^k and the expected time to the first
 puzzle, given one, is the mean of the minimum of k draws from the measured
 times (exact over the empirical distribution). It leaves out the step
 rule's wait and the start-up of k processes, and 5 draws give a rough p.
+The "first rule" column takes instead, of the k draws, the time of the one
+with the fewest search steps (the seed the deterministic rule keeps; with a
+core per seed, the others pass its step count at about the time it ends).
+
+--from FILE prints the tables of rows saved earlier with --json (several
+files: their rows together).
 
 Usage: python bench/portfolio_bench.py [--reps 5] [--pairs demo,lblock-box,sofa-chair]
-       [--method plan|paper] [--json FILE]
+       [--method plan|paper] [--json FILE] [--from FILE ...]
 """
 
 from __future__ import annotations
@@ -59,6 +65,21 @@ def estimate(times: list[float], k: int) -> tuple[float, float | None]:
     return 1 - p_none, e / (1 - p_none)
 
 
+def estimate_first_rule(draws: list[tuple[int, float]], k: int) -> float | None:
+    """E[time of the draw with the fewest steps | a puzzle] over k draws from
+    `draws` [(steps, seconds)] of the seeds that gave a puzzle (inf: none)."""
+    n = len(draws)
+    ok = sorted(d for d in draws if d[1] != float("inf"))
+    if not ok:
+        return None
+    e, prev = 0.0, 1.0
+    for i, (_, t) in enumerate(ok):
+        surv = ((n - i - 1) / n) ** k
+        e += t * (prev - surv)
+        prev = surv
+    return e / (1 - ((n - len(ok)) / n) ** k)
+
+
 def main():
     sys.path.insert(0, str(ROOT))
     from dissect.solver.design.params import Params
@@ -70,9 +91,13 @@ def main():
     ap.add_argument("--pairs", default=",".join(PAIRS))
     ap.add_argument("--method", choices=("plan", "paper"), default="plan")
     ap.add_argument("--json", metavar="FILE")
+    ap.add_argument("--from", dest="saved", nargs="+", metavar="FILE", help="tables of saved rows")
     a = ap.parse_args()
     rows = []
-    for name in a.pairs.split(","):
+    if a.saved:
+        rows = [r for f in a.saved for r in json.loads(Path(f).read_text())]
+        a.pairs = ",".join(dict.fromkeys(r["pair"] for r in rows))
+    for name in a.pairs.split(",") if not a.saved else []:
         fa, ua, fb, ub, res, m, limit = PAIRS[name]
         A, B, _ = voxelize_pair(fa, fb, res, up_a=ua, up_b=ub)
         for jobs in (1, 2):
@@ -136,16 +161,21 @@ def main():
                 f"| {name} | {jobs} | {len(ok)} / {len(rs)} | {each} | {med} | "
                 f"{max(r['deepest'] for r in rs)} of {rs[0]['pieces']} |"
             )
-    print("\n| pair | per-seed P(valid) | k | P(a puzzle) | E[s to first] |")
-    print("|---|---:|---:|---:|---:|")
+    print(
+        "\n| pair | per-seed P(valid) | k | P(a puzzle) | E[s to first], fastest seed "
+        "| E[s], first rule (fewest steps) |"
+    )
+    print("|---|---:|---:|---:|---:|---:|")
     for name in a.pairs.split(","):
         one = [r for r in rows if r["pair"] == name and r["jobs"] == 1]
         times = [r["wall_s"] if r["valid"] else float("inf") for r in one]
+        draws = [(r["winner_steps"], r["wall_s"]) if r["valid"] else (0, float("inf")) for r in one]
         for k in (1, 8, 64):
             p, e = estimate(times, k)
+            f = estimate_first_rule(draws, k)
             print(
                 f"| {name} | {sum(t != float('inf') for t in times)}/{len(times)} | {k} | {p:.3f} | "
-                f"{'%.1f' % e if e is not None else '-'} |"
+                f"{'%.1f' % e if e is not None else '-'} | {'%.1f' % f if f is not None else '-'} |"
             )
 
 

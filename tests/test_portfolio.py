@@ -223,7 +223,7 @@ def test_ray_batch_of_three_matches_one_seed_runs(tmp_path, cluster):
     jobs = tmp_path / "jobs.toml"
     jobs.write_text(
         '[defaults]\nmesh_a = "brick_a.stl"\nmesh_b = "brick_b.stl"\npieces = 3\nresolution = 6\n'
-        'printer = "prusa-mk4"\nvoxel_size = 10\ntime_limit = 60\ndrops = 1\n\n'
+        'printer = "formlabs-form3"\nvoxel_size = 10\ntime_limit = 60\ndrops = 1\n\n'
         '[[job]]\nname = "bricks"\nseed = [0, 1, 2]\n'
     )
     out = tmp_path / "out"

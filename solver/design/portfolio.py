@@ -1,7 +1,7 @@
 """A portfolio of design seeds run in parallel (local processes or a Ray cluster).
 
 The designer is a randomized search and its seeds are independent, so N
-seeds S..S+N-1 run side by side (dissect.workers) on the same voxel models
+seeds S..S+N-1 run side by side (dissect.core.workers) on the same voxel models
 (the models travel, not the meshes) and each returns its whole design as a
 puzzle dict. Two rules pick the answer:
 
@@ -16,8 +16,10 @@ puzzle dict. Two rules pick the answer:
   which process the machine happened to run faster: the answer is the same
   for the same (seed, jobs, rule). A seed is cancelled as soon as it has
   taken more steps than a valid puzzle already found; the run ends when no
-  seed can still beat the winner (usually right away: the others are
-  already past it).
+  seed can still beat the winner (with the tree usually right away, the
+  others being past it; with the plan, whose steps are mostly improvement
+  steps that every seed takes, a losing seed runs to about the winner's
+  total first).
 - "best": every seed runs to its end (a puzzle or the time limit); the
   valid puzzle with the fewest deleted boundary voxels (both forms
   together; ties: fewer steps, then the lower seed) wins.
