@@ -29,7 +29,7 @@ sync: $(UV)
 
 demo: sync
 	$(BIN)/dissect build examples/sofa.obj examples/bottle.obj --up-a y --up-b y --pieces 5 \
-		--resolution 10 --seed 2 --printer prusa-mk4 --voxel-size 10 -o out/demo
+		--resolution 10 --seed 2 --method paper --printer prusa-mk4 --voxel-size 10 -o out/demo
 
 # uv.lock must agree with pyproject.toml, and the installed set must be consistent
 check-lock: $(UV)

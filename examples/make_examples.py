@@ -26,7 +26,18 @@ PAIRS = {
     "lblock-box": ("lblock.stl", "box.stl", ["--pieces", "4", "--resolution", "8"]),
     "lblock-brick": ("lblock.stl", "brick_a.stl", ["--pieces", "4", "--resolution", "8"]),
 }
-COMMON = ["--printer", "prusa-mk4", "--voxel-size", "10", "--time-limit", "600", "--quiet"]
+# made with the construction tree (2026-12-13); `make demo` shows the planned design
+COMMON = [
+    "--method",
+    "paper",
+    "--printer",
+    "prusa-mk4",
+    "--voxel-size",
+    "10",
+    "--time-limit",
+    "600",
+    "--quiet",
+]
 
 
 def main():
