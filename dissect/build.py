@@ -2,11 +2,13 @@
 and documented puzzle, in one directory.
 
 Stages run in order - design, verify, fab, sim, manual - and the run stops at
-the first one that fails, with one line naming the stage and what to change;
-the outputs of the stages before it stay. Every stage writes atomically, so
-Ctrl-C never leaves a half-written file. When the design replaces the
-puzzle.json of an earlier build in the same directory, that build's fab/,
-sim/, sim.json and manual/ are removed first: they belong to the old puzzle.
+the first one that fails, with one line naming the stage and what to change.
+The whole build is written into a folder beside DIR and swapped in for DIR
+at the end (dissect.io.replaced_dir): DIR holds the earlier build or this
+one, never a mix. When a stage after the design fails, the stages before it
+are swapped in (this run's puzzle with no fab/sim/manual of an earlier
+one); when the design finds no puzzle, DIR keeps the earlier build and only
+DIR/partial/ is replaced; Ctrl-C or an unexpected error leaves DIR as it was.
 """
 from __future__ import annotations
 
@@ -49,32 +51,45 @@ def _bar(stage: str, quiet: bool) -> tuple[Progress, callable]:
     return bar, cb
 
 
-DOWNSTREAM = ("fab", "sim", "sim.json", "manual")   # what the stages after design write into DIR
-
-
-def _drop_downstream(out: Path) -> None:
-    """Remove the fab/sim/manual outputs of an earlier build in `out` once a
-    new design has replaced its puzzle.json: they describe another puzzle,
-    and a later stage that fails must not leave them beside the new one."""
-    from .io import remove_path
-    for name in DOWNSTREAM:
-        remove_path(out / name)
-
-
 def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer: str,
           out_dir, voxel_size_mm: float = 8.0, clearance_mm: float | None = None,
           quiet: bool = False, gif: bool = False) -> BuildResult:
-    from fab.pipeline import run_fab
+    import os
+
     from fab.profiles import load as load_printer
-    from fab.manual import write_manual
-    from sim.runner import simulate
-    from solver.designio import run_design
-    from solver.verify import verify
-    from .io import staged_output, write_json_atomic
+    from .io import replaced_dir
 
     out = Path(out_dir)
     load_printer(printer)          # an unknown printer fails now, not after the design
     res = BuildResult()
+    failure = None
+    with replaced_dir(out) as tmp:
+        try:
+            _stages(res, tmp, out, mesh_a, mesh_b, params, resolution, up_a, up_b, printer,
+                    voxel_size_mm, clearance_mm, quiet, gif)
+        except StageFailure as exc:
+            if res.puzzle is None:
+                # no new puzzle: the earlier build stays whole, only its partial/ is replaced
+                if (tmp / "partial").is_dir():
+                    with replaced_dir(out / "partial") as part:
+                        os.rmdir(part)
+                        os.rename(tmp / "partial", part)
+                raise
+            failure = exc       # keep what the stages before the failing one wrote
+    if failure is not None:
+        raise failure
+    return res
+
+
+def _stages(res, out, shown, mesh_a, mesh_b, params, resolution, up_a, up_b, printer, voxel_size_mm,
+            clearance_mm, quiet, gif) -> None:
+    """Run the stages into the folder `out` (named `shown` in messages)."""
+    from fab.pipeline import run_fab
+    from fab.manual import write_manual
+    from sim.runner import simulate
+    from solver.designio import run_design
+    from solver.verify import verify
+    from .io import replaced_dir, write_json_atomic
 
     def timed(stage, fn):
         t = time.perf_counter()
@@ -87,7 +102,6 @@ def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer
         res.seconds[stage] = time.perf_counter() - t
         return value
 
-    before = (out / "puzzle.json").read_bytes() if (out / "puzzle.json").is_file() else None
     bar, cb = _bar("design", quiet)
     d = timed("design", lambda: run_design(mesh_a, mesh_b, params, resolution, up_a, up_b,
                                            voxel_size_mm, out, quiet=True, progress=cb))
@@ -96,10 +110,8 @@ def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer
     if d.puzzle is None:
         raise StageFailure("design", f"no puzzle ({d.failure}); try more --pieces, a higher "
                            "--resolution, another --seed or a longer --time-limit "
-                           f"(partial result in {out}/partial/)", 1)
+                           f"(partial result in {shown}/partial/)", 1)
     res.puzzle = d.puzzle
-    if before is not None and (out / "puzzle.json").read_bytes() != before:
-        _drop_downstream(out)
 
     rep = timed("verify", lambda: verify(d.puzzle))
     if not rep["valid"]:
@@ -113,7 +125,7 @@ def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer
     bar, cb = _bar("sim", quiet)
 
     def run_sim():
-        with staged_output(out / "sim") as tmp:
+        with replaced_dir(out / "sim") as tmp:
             report = simulate(d.puzzle, seed=params.seed, progress=cb, out_dir=tmp)
         write_json_atomic(out / "sim.json", report)
         return report
@@ -129,7 +141,6 @@ def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer
     res.manual = timed("manual", lambda: write_manual(d.puzzle, out / "manual", fab_dir=out / "fab",
                                                       sim_report=res.sim, gif=gif, progress=cb))
     bar.close()
-    return res
 
 
 def summary(res: BuildResult) -> str:

@@ -31,7 +31,7 @@ def run(args) -> int:
 
     if not (args.voxel_size > 0):
         raise InputError(f"--voxel-size {args.voxel_size}: must be positive")
-    out = check_output_dir(args.output)
+    out = check_output_dir(args.output, inputs=[args.mesh_a, args.mesh_b, args.printer])
     try:
         res = build(args.mesh_a, args.mesh_b, params_from_args(args), args.resolution, args.up_a,
                     args.up_b, args.printer, out, args.voxel_size, args.clearance, args.quiet, args.gif)

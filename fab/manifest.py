@@ -4,9 +4,6 @@ byte-identical JSON (dissect.jsonfmt). Units: mm, mm^2, mm^3, g, s.
 """
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 from dissect import __version__
 from solver.grid import DIR_NAMES
 
@@ -94,19 +91,3 @@ def build(puzzle, printer, s, c, labels, jobs, names, plate_list, gaps, slicer_v
         "forms": [{"name": f.name, "file": form_files[f.name]} for f in puzzle.forms],
         "tool_version": __version__,
     }
-
-
-def listed_files(manifest_path: Path) -> set[str]:
-    """Relative paths of the files an earlier fab manifest lists (empty if
-    there is none, or it is not a fab manifest)."""
-    try:
-        m = json.loads(Path(manifest_path).read_text(encoding="utf-8"))
-        if not (isinstance(m, dict) and "printer" in m and "plates" in m and "pieces" in m):
-            return set()
-        out = {p["file"] for p in m["pieces"]} | {f["file"] for f in m.get("forms", [])}
-        for pl in m["plates"]:
-            out |= {pl.get(k) for k in ("file", "gcode", "ini")}
-    except (OSError, ValueError, TypeError, KeyError, AttributeError):
-        return set()
-    # only plain relative names inside the directory
-    return {f for f in out if isinstance(f, str) and f and not Path(f).is_absolute() and ".." not in Path(f).parts}

@@ -8,7 +8,9 @@ engraving; self-checks (every solid manifold, the smallest gap between
 pieces in every assembled form >= clearance - 1 um, material removed by
 every label); then all files are written into a staging directory beside
 `out_dir` and moved into place only when everything (slicing included)
-succeeded. Bad input raises InputError before anything is written.
+succeeded, replacing the folder of an earlier run whole (files it does not
+write again, such as plate_3.* when there are two plates now, go with it).
+Bad input raises InputError before anything is written.
 Units: mm, mm^2, mm^3, g, seconds; +z up.
 """
 from __future__ import annotations
@@ -21,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from dissect.errors import InputError, RunFailure
-from dissect.io import check_output_dir, staged_output, write_bytes_atomic, write_json_atomic
+from dissect.io import check_output_dir, replaced_dir, write_bytes_atomic, write_json_atomic
 from dissect.progress import warn
 
 from . import faces as facemod
@@ -122,6 +124,7 @@ def _centred_mesh(mesh: SolidMesh, R) -> SolidMesh:
 
 def validate(puzzle, printer_name, out_dir, voxel_size_mm, clearance_mm, slicer_config, label_depth_mm):
     """Every input check that needs no geometry; returns (puzzle, printer, s, c, user_ini)."""
+    inputs = [puzzle if isinstance(puzzle, (str, Path)) else None, slicer_config, printer_name]
     puzzle = _load_puzzle(puzzle)
     printer = profiles.load(printer_name)
     s = puzzle.voxel_size_mm if voxel_size_mm is None else _check_number(voxel_size_mm, "--voxel-size")
@@ -142,7 +145,7 @@ def validate(puzzle, printer_name, out_dir, voxel_size_mm, clearance_mm, slicer_
             raise InputError(f"{printer.key} is a {printer.technology} printer: PrusaSlicer G-code "
                              "(--slicer-config) is for filament printers")
         user_ini = slicer.read_user_ini(slicer_config)
-    check_output_dir(out_dir)
+    check_output_dir(out_dir, inputs=inputs)
     return puzzle, printer, float(s), float(c), user_ini
 
 
@@ -283,8 +286,7 @@ def run_fab(puzzle, printer_name: str, out_dir, voxel_size_mm: float | None = No
 
     form_files = assembled_names([f.name for f in puzzle.forms])
     plate_list = []
-    earlier = fab_manifest.listed_files(Path(out_dir) / "manifest.json")
-    with staged_output(out_dir) as tmp:
+    with replaced_dir(out_dir) as tmp:
         for j in jobs:
             write_bytes_atomic(tmp / "pieces" / f"{names[j.id]}.stl",
                                meshio.stl_bytes(_centred_mesh(meshes[j.id], j.rotation)))
@@ -310,8 +312,4 @@ def run_fab(puzzle, printer_name: str, out_dir, voxel_size_mm: float | None = No
                                       label_depth_mm, form_files)
         write_json_atomic(tmp / "manifest.json", manifest)
         step("outputs written")
-    # files an earlier run listed that this one did not write (plate_3.* when
-    # there are two plates now) would contradict the manifest
-    for rel in sorted(earlier - fab_manifest.listed_files(Path(out_dir) / "manifest.json")):
-        (Path(out_dir) / rel).unlink(missing_ok=True)
     return manifest

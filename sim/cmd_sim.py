@@ -83,7 +83,7 @@ def summary_lines(rep: dict) -> list[str]:
 
 def run(args) -> int:
     from dissect import jsonfmt
-    from dissect.io import check_output_dir, staged_output
+    from dissect.io import check_output_dir, replaced_dir
     from dissect.progress import Progress
     from solver.puzzle import load
 
@@ -93,7 +93,7 @@ def run(args) -> int:
     tests = tuple(t.strip() for t in args.tests.split(",") if t.strip())
     forms = None if args.form == "all" else [f.strip() for f in args.form.split(",") if f.strip()]
     params = _params(args)
-    out = check_output_dir(args.out) if args.out else None
+    out = check_output_dir(args.out, inputs=[args.puzzle]) if args.out else None
     bar = Progress("sim", quiet=args.quiet)
 
     def progress(done, total, note):
@@ -104,7 +104,7 @@ def run(args) -> int:
               drops=args.drops, voxel_size_mm=args.voxel_size, seed=args.seed, progress=progress,
               params=params, strict=args.strict)
     if out is not None:
-        with staged_output(out) as tmp:
+        with replaced_dir(out) as tmp:
             rep = simulate(puzzle, out_dir=tmp, **kw)
     else:
         rep = simulate(puzzle, **kw)

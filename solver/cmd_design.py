@@ -53,7 +53,7 @@ def run(args) -> int:
         raise InputError(f"--time-limit {args.time_limit}: must be positive")
     if not (args.voxel_size > 0):
         raise InputError(f"--voxel-size {args.voxel_size}: must be positive")
-    out = check_output_dir(args.output)
+    out = check_output_dir(args.output, inputs=[args.mesh_a, args.mesh_b])
     res = run_design(args.mesh_a, args.mesh_b, params_from_args(args), args.resolution, args.up_a,
                      args.up_b, args.voxel_size, out, quiet=args.quiet)
     if res.puzzle is None:

@@ -45,7 +45,7 @@ def run(args) -> int:
 
     if not args.voxel_size > 0:
         raise InputError(f"--voxel-size {args.voxel_size}: must be positive")
-    out = check_output_dir(args.output)
+    out = check_output_dir(args.output, inputs=[args.shape])
     req = Request(pieces=args.pieces, equal=args.equal, model=args.model, method=args.method,
                   seed=args.seed, time_limit=args.time_limit)
     res, message = run_interlock(args.shape, req, out, resolution=args.resolution, up=args.up,

@@ -28,7 +28,7 @@ def run(args) -> int:
     import numpy as np
 
     from dissect.errors import InputError
-    from dissect.io import check_output_dir, staged_output, write_json_atomic
+    from dissect.io import check_output_dir, replaced_dir, write_json_atomic
     from dissect.progress import warn
     from .render import render_occupancy
     from .voxelize import form_names, voxelize_one, voxelize_pair
@@ -40,7 +40,7 @@ def run(args) -> int:
         ups = ups * len(args.meshes)
     if len(ups) != len(args.meshes):
         raise InputError(f"--up given {len(ups)} times for {len(args.meshes)} meshes")
-    out = check_output_dir(args.output)
+    out = check_output_dir(args.output, inputs=args.meshes)
     if len(args.meshes) == 1:
         models = [voxelize_one(args.meshes[0], args.resolution, ups[0])]
         params = {"resolution": args.resolution, "pitch": models[0].pitch}
@@ -52,7 +52,7 @@ def run(args) -> int:
         for w in m.mesh.warnings:
             warn(w)
     summary = {"pitch": float(params["pitch"]), "forms": []}
-    with staged_output(out) as tmp:
+    with replaced_dir(out) as tmp:
         for m in models:
             np.savez_compressed(tmp / f"{m.name}.npz", occupancy=m.occupancy.astype(np.uint8),
                                 noticeability=m.noticeability)

@@ -1,21 +1,20 @@
 """write_manual: puzzle (+ fab manifest, + sim report) -> DIR/manual.pdf,
 DIR/manual.html, DIR/images/*.png, DIR/manual.json [, DIR/reconfigure.gif].
 
-Everything is staged in a temporary directory and moved into DIR only when
-the whole manual is written (dissect.io.staged_output), so a failure leaves
-DIR as it was. `manual.json` indexes the pages and, per step, the camera, the
+The whole folder is built beside DIR and swapped in for it only when the
+manual is complete (dissect.io.replaced_dir), so a failure leaves DIR as it
+was and a success leaves nothing of an earlier manual. `manual.json` indexes the pages and, per step, the camera, the
 arrow (image pixels and voxel coordinates) and the view scores.
 """
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 
 from dissect import jsonfmt
 from dissect.errors import InputError
-from dissect.io import check_output_dir, staged_output
+from dissect.io import check_output_dir, replaced_dir
 
 from . import compose as C
 from .html import write_html
@@ -27,7 +26,6 @@ from .scene import common_scale, render_form, render_piece, shoot_move, view_nam
 STEP_ASPECT = 0.76
 COVER_ASPECT = 0.8
 PART_ASPECT = 0.7
-_OWN_IMAGE = re.compile(r"^(form-\d+|part-\d+|step-\d+-\d+)\.png$")
 
 
 def _cross_check(puzzle, fab, sim) -> list[str]:
@@ -58,11 +56,13 @@ def write_manual(puzzle, out_dir, fab_dir=None, sim_report=None, gif: bool = Fal
     from solver.puzzle import Puzzle, load
     from solver.verify import verify
 
+    inputs = [sim_report if not isinstance(sim_report, dict) else None, fab_dir]
     if not isinstance(puzzle, Puzzle):
+        inputs.append(puzzle)
         puzzle = load(puzzle)
     if not (300 <= int(image_width) <= 4000):
         raise InputError(f"image width {image_width} px is outside 300..4000")
-    out_dir = check_output_dir(out_dir)
+    out_dir = check_output_dir(out_dir, inputs=inputs)
     fab = read_fab(fab_dir) if fab_dir is not None else None
     sim = read_sim(sim_report) if sim_report is not None else None
     sections = plan(puzzle)
@@ -88,7 +88,7 @@ def write_manual(puzzle, out_dir, fab_dir=None, sim_report=None, gif: bool = Fal
     w = int(image_width)
     step_size = (w, int(round(w * STEP_ASPECT)))
     written: list[str] = []
-    with staged_output(out_dir) as tmp:
+    with replaced_dir(out_dir) as tmp:
         (tmp / "images").mkdir()
 
         def save(img, name: str) -> str:
@@ -157,15 +157,6 @@ def write_manual(puzzle, out_dir, fab_dir=None, sim_report=None, gif: bool = Fal
                  "sections": steps_index, "warnings": warnings}
         (tmp / "manual.json").write_text(jsonfmt.dumps(index), encoding="utf-8")
         tick("manual.json")
-
-    # Pictures (and an animation) of an earlier manual in the same DIR that
-    # this one did not replace would contradict it: remove them.
-    keep = set(written)
-    for f in (out_dir / "images").glob("*.png"):
-        if _OWN_IMAGE.match(f.name) and f.name not in keep:
-            f.unlink()
-    if gif_name is None and (out_dir / "reconfigure.gif").is_file():
-        (out_dir / "reconfigure.gif").unlink()
 
     def full(rel):
         return None if rel is None else str(out_dir / rel)
