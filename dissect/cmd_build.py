@@ -9,28 +9,26 @@ DESCRIPTION = (
 
 
 def configure(p):
+    from dissect import options as opt
     from solver.cmd_design import add_solver_options
-    p.add_argument("mesh_a", metavar="MESH_A", help="first model (OBJ, STL, PLY, OFF, GLB)")
-    p.add_argument("mesh_b", metavar="MESH_B", help="second model")
+    p.add_argument("mesh_a", metavar="MESH_A", type=opt.nonempty("mesh file name"), help="first model (OBJ, STL, PLY, OFF, GLB)")
+    p.add_argument("mesh_b", metavar="MESH_B", type=opt.nonempty("mesh file name"), help="second model")
     add_solver_options(p)
     p.add_argument("--printer", required=True, metavar="NAME",
                    help="printer profile (see `dissect printers`)")
-    p.add_argument("--clearance", type=float, default=None, metavar="MM",
+    p.add_argument("--clearance", type=opt.millimetres, default=None, metavar="MM",
                    help="gap between mating faces in mm (default: the printer profile's)")
     p.add_argument("--gif", action="store_true", help="also animate the reconfiguration in the manual")
-    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
+    p.add_argument("-o", "--output", required=True, type=opt.nonempty("output folder name"), metavar="DIR", help="output directory")
 
 
 def run(args) -> int:
     import sys
 
     from dissect.build import StageFailure, build, summary
-    from dissect.errors import InputError
     from dissect.io import check_output_dir
     from solver.cmd_design import params_from_args
 
-    if not (args.voxel_size > 0):
-        raise InputError(f"--voxel-size {args.voxel_size}: must be positive")
     out = check_output_dir(args.output, inputs=[args.mesh_a, args.mesh_b, args.printer])
     try:
         res = build(args.mesh_a, args.mesh_b, params_from_args(args), args.resolution, args.up_a,

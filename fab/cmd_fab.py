@@ -11,25 +11,26 @@ DESCRIPTION = (
 
 
 def configure(p):
-    p.add_argument("puzzle", metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
+    from dissect import options as opt
+    p.add_argument("puzzle", type=opt.nonempty("puzzle file name"), metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
     p.add_argument("--printer", required=True, metavar="NAME",
                    help=("printer profile: a name from `dissect printers` or the path of a "
                                       ".toml profile (required)"))
-    p.add_argument("--voxel-size", type=float, default=None, metavar="MM",
+    p.add_argument("--voxel-size", type=opt.voxel_size, default=None, metavar="MM",
                    help=("voxel edge in mm (default: the puzzle's voxel_size_mm)"))
-    p.add_argument("--clearance", type=float, default=None, metavar="MM",
+    p.add_argument("--clearance", type=opt.millimetres, default=None, metavar="MM",
                    help=("gap in mm between mating faces, below half a voxel; every "
                                       "exterior face moves in by half of it (default: the printer "
                                       "profile's default_clearance_mm)"))
     p.add_argument("--no-labels", action="store_true", help="do not engrave piece ids")
-    p.add_argument("--label-depth", type=float, default=0.6, metavar="MM",
+    p.add_argument("--label-depth", type=opt.positive, default=0.6, metavar="MM",
                    help="engraving depth of the piece ids in mm")
     p.add_argument("--slicer-config", default=None, metavar="INI",
                    help=("your own PrusaSlicer .ini for slicing the plates (default: "
                                       "DIR/plate_K.ini made from the printer profile)"))
     p.add_argument("--no-gcode", action="store_true",
                    help="do not slice, even when prusa-slicer is on PATH")
-    p.add_argument("-o", "--output", required=True, metavar="DIR", help=("output directory (required); "
+    p.add_argument("-o", "--output", required=True, type=opt.nonempty("output folder name"), metavar="DIR", help=("output directory (required); "
                                                                    "files of an earlier run there are replaced"))
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 

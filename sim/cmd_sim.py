@@ -28,26 +28,27 @@ PARAM_OPTIONS = [
 
 
 def configure(p):
-    p.add_argument("puzzle", metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
+    from dissect import options as opt
+    p.add_argument("puzzle", type=opt.nonempty("puzzle file name"), metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
     p.add_argument("--form", default="all", metavar="NAME|all",
                    help="form to test (several: comma-separated), or all")
     p.add_argument("--tests", default="shake,drop", metavar="LIST",
                    help="comma-separated test families: shake (held + on a table, x y z), "
                         "drop (onto a blanket and a hard floor)")
-    p.add_argument("--friction", type=float, default=None, metavar="MU",
+    p.add_argument("--friction", type=opt.number(0, 2), default=None, metavar="MU",
                    help="PLA-on-PLA friction coefficient (default 0.25, the middle of the 0.12-0.38 "
                         "measured for FDM prints; docs/sim.md)")
-    p.add_argument("--drop-height", type=float, default=0.8, metavar="M", help="drop height, metres")
-    p.add_argument("--drops", type=int, default=8, metavar="N",
+    p.add_argument("--drop-height", type=opt.number(0, 10, lo_open=True), default=0.8, metavar="M", help="drop height, metres")
+    p.add_argument("--drops", type=opt.integer(1, 200), default=8, metavar="N",
                    help="drop orientations (each dropped onto both floors)")
-    p.add_argument("--voxel-size", type=float, default=None, metavar="MM",
+    p.add_argument("--voxel-size", type=opt.voxel_size, default=None, metavar="MM",
                    help="voxel edge in mm (default: the puzzle's voxel_size_mm)")
     for flag, _, metavar, text in PARAM_OPTIONS:
-        p.add_argument(flag, type=float, default=None, metavar=metavar, help=text)
+        p.add_argument(flag, type=opt.number(), default=None, metavar=metavar, help=text)
     p.add_argument("--strict", action="store_true", help="hard-floor drops count toward steady")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed for the drop orientations (default 0)")
+    p.add_argument("--seed", type=opt.seed, default=0, metavar="S", help="seed for the drop orientations (default 0)")
     p.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
-    p.add_argument("-o", "--out", metavar="DIR", default=None,
+    p.add_argument("-o", "--out", type=opt.nonempty("output folder name"), metavar="DIR", default=None,
                    help="write DIR/sim.json and pictures of the worst test (worst.gif, worst_final.png)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 

@@ -11,17 +11,18 @@ DESCRIPTION = (
 
 def add_solver_options(p, pieces_required=True):
     """Options shared by `design` and `build`."""
-    p.add_argument("--pieces", "-m", type=int, required=pieces_required, metavar="M",
+    from dissect import options as opt
+    p.add_argument("--pieces", "-m", type=opt.pieces, required=pieces_required, metavar="M",
                    help="number of pieces (>= 2)")
-    p.add_argument("--resolution", "-r", type=int, default=16, metavar="N",
+    p.add_argument("--resolution", "-r", type=opt.resolution, default=16, metavar="N",
                    help="voxels along the longest side of the larger model (4..64)")
-    p.add_argument("--up-a", default="z", metavar="AXIS", help="up axis of MESH_A (x, y, z, -x, -y, -z)")
-    p.add_argument("--up-b", default="z", metavar="AXIS", help="up axis of MESH_B")
-    p.add_argument("--seed", type=int, default=0, help="random seed; the same seed gives the same puzzle")
-    p.add_argument("--time-limit", type=float, default=600.0, metavar="SEC",
+    p.add_argument("--up-a", type=opt.axis, default="z", metavar="AXIS", help="up axis of MESH_A (x, y, z, -x, -y, -z)")
+    p.add_argument("--up-b", type=opt.axis, default="z", metavar="AXIS", help="up axis of MESH_B")
+    p.add_argument("--seed", type=opt.seed, default=0, help="random seed; the same seed gives the same puzzle")
+    p.add_argument("--time-limit", type=opt.seconds, default=600.0, metavar="SEC",
                    help="seconds for the search before giving up (exit 1)")
-    p.add_argument("--voxel-size", type=float, default=8.0, metavar="MM",
-                   help="voxel edge in mm written to puzzle.json (fab's default size)")
+    p.add_argument("--voxel-size", type=opt.voxel_size, default=8.0, metavar="MM",
+                   help="voxel edge in mm written to puzzle.json (fab's default size; at most 1000)")
     p.add_argument("--model", choices=("formal", "exact"), default=None,
                    help="stabilization model: the paper's formal model, or the exact minimal fix "
                         "(default: see docs/solver.md)")
@@ -29,10 +30,11 @@ def add_solver_options(p, pieces_required=True):
 
 
 def configure(p):
-    p.add_argument("mesh_a", metavar="MESH_A", help="first model (OBJ, STL, PLY, OFF, GLB)")
-    p.add_argument("mesh_b", metavar="MESH_B", help="second model")
+    from dissect.options import nonempty
+    p.add_argument("mesh_a", metavar="MESH_A", type=nonempty("mesh file name"), help="first model (OBJ, STL, PLY, OFF, GLB)")
+    p.add_argument("mesh_b", metavar="MESH_B", type=nonempty("mesh file name"), help="second model")
     add_solver_options(p)
-    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
+    p.add_argument("-o", "--output", required=True, type=nonempty("output folder name"), metavar="DIR", help="output directory")
 
 
 def params_from_args(args):
@@ -44,15 +46,11 @@ def params_from_args(args):
 
 
 def run(args) -> int:
-    from dissect.errors import InputError, RunFailure
+    from dissect.errors import RunFailure
     from dissect.io import check_output_dir
 
     from .designio import run_design
 
-    if args.time_limit <= 0:
-        raise InputError(f"--time-limit {args.time_limit}: must be positive")
-    if not (args.voxel_size > 0):
-        raise InputError(f"--voxel-size {args.voxel_size}: must be positive")
     out = check_output_dir(args.output, inputs=[args.mesh_a, args.mesh_b])
     res = run_design(args.mesh_a, args.mesh_b, params_from_args(args), args.resolution, args.up_a,
                      args.up_b, args.voxel_size, out, quiet=args.quiet)

@@ -14,8 +14,9 @@ DESCRIPTION = (
 
 
 def configure(p):
-    p.add_argument("shape", metavar="SHAPE", help="mesh file, or cube:N / box:AxBxC (voxels)")
-    p.add_argument("--pieces", "-m", type=int, required=True, metavar="M", help="number of pieces (>= 2)")
+    from dissect import options as opt
+    p.add_argument("shape", metavar="SHAPE", type=opt.nonempty("shape"), help="mesh file, or cube:N / box:AxBxC (voxels)")
+    p.add_argument("--pieces", "-m", type=opt.pieces, required=True, metavar="M", help="number of pieces (>= 2)")
     p.add_argument("--equal", action="store_true",
                    help="all pieces the same size or within one voxel of each other")
     p.add_argument("--model", choices=("generalized", "recursive"), default="generalized",
@@ -23,28 +24,26 @@ def configure(p):
     p.add_argument("--method", choices=("auto", "exact", "tree"), default="auto",
                    help="search: exact (SAT), tree (the paper's construction tree), or auto "
                         "(exact for --equal, --model recursive and shapes up to 64 voxels)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0); the same seed gives the same puzzle")
-    p.add_argument("--time-limit", type=float, default=600.0, metavar="SEC",
+    p.add_argument("--seed", type=opt.seed, default=0, help="random seed (default 0); the same seed gives the same puzzle")
+    p.add_argument("--time-limit", type=opt.seconds, default=600.0, metavar="SEC",
                    help="seconds for the search before giving up (exit 1)")
-    p.add_argument("--resolution", "-r", type=int, default=16, metavar="N",
+    p.add_argument("--resolution", "-r", type=opt.resolution, default=16, metavar="N",
                    help="mesh SHAPE only: voxels along the longest side (4..64)")
-    p.add_argument("--up", default="z", metavar="AXIS",
+    p.add_argument("--up", type=opt.axis, default="z", metavar="AXIS",
                    help="mesh SHAPE only: the mesh axis that points up (x, y, z, -x, -y, -z)")
-    p.add_argument("--voxel-size", type=float, default=8.0, metavar="MM",
+    p.add_argument("--voxel-size", type=opt.voxel_size, default=8.0, metavar="MM",
                    help="voxel edge in mm written to puzzle.json")
     p.add_argument("--quiet", action="store_true", help="no progress display")
-    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
+    p.add_argument("-o", "--output", required=True, type=opt.nonempty("output folder name"), metavar="DIR", help="output directory")
 
 
 def run(args) -> int:
-    from dissect.errors import InputError, RunFailure
+    from dissect.errors import RunFailure
     from dissect.io import check_output_dir
 
     from .interlock import Request
     from .interlock_io import run_interlock
 
-    if not args.voxel_size > 0:
-        raise InputError(f"--voxel-size {args.voxel_size}: must be positive")
     out = check_output_dir(args.output, inputs=[args.shape])
     req = Request(pieces=args.pieces, equal=args.equal, model=args.model, method=args.method,
                   seed=args.seed, time_limit=args.time_limit)

@@ -6,9 +6,10 @@ DESCRIPTION = (HELP + ". Exit 0 if valid, 1 if invalid (the first reasons are pr
 
 
 def configure(p):
-    p.add_argument("puzzle", metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
+    from dissect import options as opt
+    p.add_argument("puzzle", type=opt.nonempty("puzzle file name"), metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
     p.add_argument("--json", action="store_true", help="print the full report as JSON on stdout")
-    p.add_argument("--max-reasons", type=int, default=10, metavar="N",
+    p.add_argument("--max-reasons", type=opt.count, default=10, metavar="N",
                    help="how many reasons to print for an invalid puzzle")
 
 

@@ -5,20 +5,21 @@ DESCRIPTION = (
     "Voxelize meshes (OBJ, STL, PLY, OFF, GLB) into solid voxel models. A voxel belongs to the "
     "model when its centre is inside the mesh (generalized winding number > 0.5). With two meshes "
     "both are scaled to the same volume and voxelized at one pitch so the larger grid has about "
-    "--resolution voxels along its longest side; their voxel counts are matched within 5%%. "
+    "--resolution voxels along its longest side; their voxel counts are matched within 5%. "
     "Writes DIR/voxelization.json, DIR/<form>.npz (occupancy, noticeability) and DIR/<form>.png.")
 
 
 def configure(p):
-    p.add_argument("meshes", nargs="+", metavar="MESH", help="one or two mesh files")
-    p.add_argument("--resolution", "-r", type=int, default=16, metavar="N",
+    from dissect import options as opt
+    p.add_argument("meshes", nargs="+", type=opt.nonempty("mesh file name"), metavar="MESH", help="one or two mesh files")
+    p.add_argument("--resolution", "-r", type=opt.resolution, default=16, metavar="N",
                    help="voxels along the longest side of the larger grid (4..64)")
-    p.add_argument("--up", action="append", metavar="AXIS", default=None,
+    p.add_argument("--up", action="append", type=opt.axis, metavar="AXIS", default=None,
                    help="the mesh axis that points up (x, y, z, -x, -y, -z); it becomes +z. "
                         "Give once for both meshes or once per mesh. Default: z")
     p.add_argument("--json", action="store_true",
                    help='print {"pitch", "forms": [{"name", "dims", "voxels", "boundary_voxels"}]}')
-    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
+    p.add_argument("-o", "--output", required=True, type=opt.nonempty("output folder name"), metavar="DIR", help="output directory")
 
 
 def run(args) -> int:

@@ -9,8 +9,9 @@ DESCRIPTION = (
 
 
 def configure(p):
-    p.add_argument("puzzle", metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
-    p.add_argument("-o", "--output", metavar="DIR", required=True,
+    from dissect import options as opt
+    p.add_argument("puzzle", type=opt.nonempty("puzzle file name"), metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
+    p.add_argument("-o", "--output", metavar="DIR", required=True, type=opt.nonempty("output folder name"),
                    help=("output directory (required; created if missing; the files of an "
                                     "earlier manual there are replaced, other files are kept)"))
     p.add_argument("--fab", metavar="FAB_DIR", default=None,
@@ -25,7 +26,7 @@ def configure(p):
     p.add_argument("--title", default=None,
                    help=("title on the cover and every footer (default: the puzzle's meta "
                                     "title or name, else its form names)"))
-    p.add_argument("--image-width", type=int, default=1000, metavar="PX",
+    p.add_argument("--image-width", type=opt.integer(300, 4000), default=1000, metavar="PX",
                    help="width of the step pictures in pixels, 300..4000 (height is 0.76 of it)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
 
