@@ -57,7 +57,7 @@ UP_AXES.update({"+" + k: v for k, v in list(UP_AXES.items()) if not k.startswith
 def up_rotation(axis: str) -> np.ndarray:
     key = str(axis).strip().lower()
     if key not in UP_AXES:
-        raise InputError(f"--up {axis!r} is not an axis; use one of x, y, z, -x, -y, -z")
+        raise InputError(f"up axis {axis!r} is not an axis; use one of x, y, z, -x, -y, -z")
     return UP_AXES[key].astype(float)
 
 
@@ -69,6 +69,9 @@ class MeshInfo:
     watertight: bool
     repaired: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    # loading normalises the mesh: loaded = rotation @ (file coordinates - centre) / unit
+    centre: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    unit: float = 1.0
 
 
 @dataclass
@@ -99,9 +102,28 @@ class VoxelModel:
 
 # ------------------------------------------------------------------ loading
 
+def _normalisation(path, points: np.ndarray) -> tuple[np.ndarray, float]:
+    """Centre (of the bounding box) and unit (a power of two near its
+    longest side) that bring the mesh to about size 1 at the origin, so
+    that the tolerances of the steps after it (vertex merging, hole filling,
+    the winding number) do not depend on the file's units. A power of two
+    scales exactly: a mesh and its copy scaled by 2^k voxelize alike."""
+    with np.errstate(all="ignore"):
+        lo, hi = points.min(0), points.max(0)
+        size = float(np.max(hi - lo))
+        centre = lo / 2 + hi / 2
+    if not np.isfinite(size) or not np.isfinite(centre).all():
+        raise InputError(f"{path}: the coordinates are too large to compute with (above 1e307)")
+    if size <= 0:
+        raise InputError(f"{path} has zero size (every vertex is at one point)")
+    return centre, float(2.0 ** round(np.log2(size)))
+
+
 def load_mesh(path, up: str = "z"):
-    """Load a mesh file with trimesh (scenes are merged), repair what trimesh
-    can and rotate so that `up` becomes +z. Returns (Trimesh, MeshInfo)."""
+    """Load a mesh file with trimesh (scenes are merged), normalise it (see
+    `_normalisation`), repair what trimesh can and rotate so that `up`
+    becomes +z. Returns (Trimesh, MeshInfo); MeshInfo.centre and .unit
+    take the result back to file coordinates."""
     import trimesh
 
     path = Path(path)
@@ -115,20 +137,34 @@ def load_mesh(path, up: str = "z"):
         raise InputError(f"{path}: unsupported mesh format {path.suffix!r}; use one of "
                          + ", ".join(s[1:].upper() for s in MESH_SUFFIXES))
     rot = up_rotation(up)
+    kind = path.suffix[1:].upper()
     try:
         with _warnings.catch_warnings():
             _warnings.simplefilter("ignore")
-            loaded = trimesh.load(str(path), force="mesh")
-    except Exception as exc:  # trimesh raises many types for bad files
-        raise InputError(f"{path} is not a readable mesh ({type(exc).__name__}: {exc})")
+            loaded = trimesh.load(str(path), force="mesh", process=False)
+    except Exception:  # trimesh (and the libraries it calls) raise many types for bad files
+        raise InputError(f"{path} is not a readable {kind} mesh") from None
     if not isinstance(loaded, trimesh.Trimesh) or len(getattr(loaded, "faces", [])) == 0:
         raise InputError(f"{path} contains no triangles")
+    faces = np.asarray(loaded.faces, dtype=np.int64)
+    verts = np.asarray(loaded.vertices, dtype=float)
+    if faces.ndim != 2 or faces.shape[1] != 3 or faces.min() < 0 or faces.max() >= len(verts):
+        raise InputError(f"{path} is not a readable {kind} mesh (a triangle names a vertex it does not have)")
+    used, faces = np.unique(faces, return_inverse=True)
+    verts, faces = verts[used], faces.reshape(-1, 3)
+    bad = int((~np.isfinite(verts).all(1)).sum())
+    if bad:
+        raise InputError(f"{path}: {bad} {'vertex has' if bad == 1 else 'vertices have'} NaN or infinite "
+                         "coordinates; repair the mesh "
+                         "(the triangles using them have no shape)")
+    centre, unit = _normalisation(path, verts)
     # Drop UVs/normals so that vertices split at texture seams merge again.
-    mesh = trimesh.Trimesh(vertices=np.asarray(loaded.vertices, dtype=float),
-                           faces=np.asarray(loaded.faces), process=True)
-    if len(mesh.faces) == 0 or not np.isfinite(mesh.vertices).all():
-        raise InputError(f"{path} contains no valid triangles")
-    info = MeshInfo(str(path), int(len(mesh.faces)), bool(mesh.is_watertight), False)
+    with np.errstate(all="ignore"):
+        mesh = trimesh.Trimesh(vertices=(verts - centre) / unit, faces=faces, process=True)
+    if len(mesh.faces) == 0 or mesh.bounds is None or not np.isfinite(mesh.vertices).all():
+        raise InputError(f"{path} contains no valid triangles (every one has zero area)")
+    info = MeshInfo(str(path), int(len(mesh.faces)), bool(mesh.is_watertight), False,
+                    centre=centre, unit=unit)
     if not mesh.is_watertight:
         # Zero-area and duplicate faces are harmless to the winding number but
         # confuse hole filling; drop them only when repair is needed.
@@ -233,14 +269,17 @@ def _noticeability(occ: np.ndarray, origin: np.ndarray, pitch: float, oracle: In
 
 def _model(name, info, oracle, pitch, up: str, occ, origin) -> VoxelModel:
     """Crop, sample noticeability and record the mesh -> voxel transform.
-    `pitch` is in the input mesh's units (the rotation does not scale)."""
+    `pitch` is in the loaded (normalised) mesh's units; the model's pitch
+    and transform are in the file's units."""
     occ, origin = _crop(occ, origin, pitch)
     N = _noticeability(occ, origin, pitch, oracle)
-    # input mesh coords -> voxel coords: rotate up to +z, shift to the grid, divide by pitch
+    # file coords -> voxel coords: centre, scale to unit size, rotate up to +z,
+    # shift to the grid, divide by pitch
+    R = up_rotation(up)
     T = np.eye(4)
-    T[:3, :3] = up_rotation(up) / pitch
-    T[:3, 3] = -origin / pitch
-    return VoxelModel(name, occ, N, pitch, T, info)
+    T[:3, :3] = R / (info.unit * pitch)
+    T[:3, 3] = -(R @ info.centre / info.unit + origin) / pitch
+    return VoxelModel(name, occ, N, pitch * info.unit, T, info)
 
 
 def voxelize_one(path, resolution: int, up: str = "z", name: str | None = None) -> VoxelModel:
@@ -258,7 +297,7 @@ def voxelize_one(path, resolution: int, up: str = "z", name: str | None = None) 
 
 def check_resolution(resolution: int) -> None:
     if not isinstance(resolution, int) or not (MIN_RES <= resolution <= MAX_RES):
-        raise InputError(f"--resolution {resolution} is outside {MIN_RES}..{MAX_RES} voxels")
+        raise InputError(f"resolution {resolution} is outside {MIN_RES}..{MAX_RES} voxels")
 
 
 def _check_volume(info: MeshInfo, vol: float, mesh) -> None:
@@ -270,7 +309,7 @@ def _check_volume(info: MeshInfo, vol: float, mesh) -> None:
 def _check_inside(info: MeshInfo, occ: np.ndarray, amb: float) -> None:
     if not occ.any():
         raise InputError(f"{info.path}: no voxel centre lies inside the mesh at this resolution "
-                         "(it is too thin, or its surface is open); raise --resolution or close the mesh")
+                         "(it is too thin, or its surface is open); raise the resolution or close the mesh")
     if not info.watertight and amb > MAX_AMBIGUOUS:
         raise InputError(f"{info.path}: cannot determine the inside of the mesh ({100 * amb:.0f}% of "
                          "the voxels near it are ambiguous); it is an open surface, close its holes")
@@ -309,12 +348,14 @@ def voxelize_pair(path_a, path_b, resolution: int, up_a: str = "z", up_b: str = 
     diff = abs(cnt - target) / max(target, 1)
     if diff > 0.05:
         raise InputError(f"the voxel counts of {na} ({target}) and {nb} ({cnt}) differ by "
-                         f"{100 * diff:.1f}% at resolution {resolution}; raise --resolution")
+                         f"{100 * diff:.1f}% at resolution {resolution}; raise the resolution")
     ma = _model(na, info_a, oa, pitch / t, up_a, occ_a, org_a)
     mb = _model(nb, info_b, ob, pitch / s, up_b, occ_b, org_b)
-    params = {"resolution": resolution, "pitch": pitch, "scale_a": t, "scale_b": s, "volume_scale_b": s0,
-              "voxels": [ma.voxels, mb.voxels], "count_difference": diff,
-              "count_search": [[float(a), float(o), int(c)] for a, o, c in tried]}
+    # in file units: pitch in MESH_A's; B's scales relative to them
+    ab = info_a.unit / info_b.unit
+    params = {"resolution": resolution, "pitch": pitch * info_a.unit, "scale_a": t, "scale_b": s * ab,
+              "volume_scale_b": s0 * ab, "voxels": [ma.voxels, mb.voxels], "count_difference": diff,
+              "count_search": [[float(a) * (ab if a > 0 else 1.0), float(o), int(c)] for a, o, c in tried]}
     return ma, mb, params
 
 
