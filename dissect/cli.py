@@ -11,6 +11,7 @@ Exit statuses: 0 success, 1 the run failed or the result is invalid,
 import argparse
 import importlib
 import sys
+import warnings
 
 from . import __version__
 from .errors import DissectError
@@ -85,7 +86,11 @@ def main(argv=None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args._run(args) or 0)
+        with warnings.catch_warnings():
+            # numpy's divide/overflow warnings on degenerate input say nothing
+            # to a user; what matters is checked and reported as one line
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return int(args._run(args) or 0)
     except DissectError as exc:
         sys.stderr.write(f"dissect {args.command}: error: {exc}\n")
         return exc.exit_code
@@ -94,6 +99,11 @@ def main(argv=None) -> int:
         return 130
     except BrokenPipeError:
         return 1
+    except OSError as exc:
+        # a file the system refused that no check foresaw: one line, exit 2
+        where = f"{exc.filename}: " if exc.filename else ""
+        sys.stderr.write(f"dissect {args.command}: error: {where}{exc.strerror or exc}\n")
+        return 2
 
 
 def entry() -> None:  # console_scripts target

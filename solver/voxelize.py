@@ -173,6 +173,8 @@ def load_mesh(path, up: str = "z"):
         mesh.remove_unreferenced_vertices()
         trimesh.repair.fill_holes(mesh)
         info.repaired.append("filled holes" if mesh.is_watertight else "tried to fill holes")
+    if len(mesh.faces) == 0 or mesh.bounds is None:
+        raise InputError(f"{path} contains no valid triangles (every one has zero area)")
     if not mesh.is_winding_consistent:
         trimesh.repair.fix_winding(mesh)
         info.repaired.append("fixed winding")
