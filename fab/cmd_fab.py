@@ -6,8 +6,8 @@ DESCRIPTION = (
     "mating faces, the piece id engraved on a hidden face, a print orientation that needs the "
     "least support, pieces packed onto build plates, and G-code per plate when prusa-slicer is "
     "on PATH. Writes DIR/pieces/piece_NN.stl, DIR/assembled/<form>.3mf, DIR/plate_K.3mf, "
-    "DIR/plate_K.gcode and DIR/manifest.json (docs/fab.md). Exit 2 on bad input, with nothing "
-    "written.")
+    "DIR/plate_K.gcode and DIR/manifest.json (docs/fab.md). Exit 2 on bad input (a puzzle that "
+    "`dissect verify` rejects, unless --no-verify), with nothing written.")
 
 
 def configure(p):
@@ -33,10 +33,14 @@ def configure(p):
     p.add_argument("-o", "--output", required=True, type=opt.nonempty("output folder name"), metavar="DIR", help=("output directory (required); "
                                                                    "files of an earlier run there are replaced"))
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    from dissect.puzzle_input import add_no_verify
+    add_no_verify(p)
 
 
 def run(args) -> int:
     from dissect.progress import Progress
+    from dissect.io import check_output_dir
+    from dissect.puzzle_input import load_checked
 
     from .pipeline import run_fab
 
@@ -46,7 +50,9 @@ def run(args) -> int:
         prog.total = total
         prog.update(done, note)
 
-    manifest = run_fab(args.puzzle, args.printer, args.output, voxel_size_mm=args.voxel_size,
+    check_output_dir(args.output, inputs=[args.puzzle, args.printer, args.slicer_config])
+    puzzle = load_checked(args.puzzle, verify=not args.no_verify)
+    manifest = run_fab(puzzle, args.printer, args.output, voxel_size_mm=args.voxel_size,
                        clearance_mm=args.clearance, labels=not args.no_labels,
                        slicer_config=args.slicer_config, progress=progress,
                        label_depth_mm=args.label_depth, gcode=not args.no_gcode)

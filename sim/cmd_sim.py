@@ -6,7 +6,8 @@ DESCRIPTION = (
     "hand (held by its largest piece) and on a table along x, y and z, and dropped onto a blanket "
     "and onto a hard floor. A form is steady when every piece stays within the tolerance of its "
     "assembled place after every shake and blanket drop (add --strict to require the hard-floor "
-    "drops too). Exit 0 when every tested form is steady, 1 when one is not, 2 on bad input.")
+    "drops too). Exit 0 when every tested form is steady, 1 when one is not, 2 on bad input (a puzzle "
+    "that `dissect verify` rejects, unless --no-verify).")
 
 
 # Options that set a SimParams field: (flag, field, metavar, help with unit and default).
@@ -51,6 +52,8 @@ def configure(p):
     p.add_argument("-o", "--out", type=opt.nonempty("output folder name"), metavar="DIR", default=None,
                    help="write DIR/sim.json and pictures of the worst test (worst.gif, worst_final.png)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    from dissect.puzzle_input import add_no_verify
+    add_no_verify(p)
 
 
 def _params(args):
@@ -86,15 +89,15 @@ def run(args) -> int:
     from dissect import jsonfmt
     from dissect.io import check_output_dir, replaced_dir
     from dissect.progress import Progress
-    from solver.puzzle import load
+    from dissect.puzzle_input import load_checked
 
     from .runner import simulate
 
-    puzzle = load(args.puzzle)
     tests = tuple(t.strip() for t in args.tests.split(",") if t.strip())
     forms = None if args.form == "all" else [f.strip() for f in args.form.split(",") if f.strip()]
     params = _params(args)
     out = check_output_dir(args.out, inputs=[args.puzzle]) if args.out else None
+    puzzle = load_checked(args.puzzle, verify=not args.no_verify)
     bar = Progress("sim", quiet=args.quiet)
 
     def progress(done, total, note):

@@ -5,7 +5,8 @@ DESCRIPTION = (
     "Write DIR/manual.pdf and DIR/manual.html (pictures in DIR/images/, nothing loaded from the network): "
     "a cover with the assembled forms, the parts list, one page per step for building form 1, taking it "
     "apart and building the other forms, and a check page. DIR/manual.json indexes the pages and steps. "
-    "Exit 0 when written (even for a puzzle the checker rejects: the check page says so), 2 on bad input.")
+    "Exit 0 when written, 2 on bad input, including a puzzle the checker rejects (with --no-verify the "
+    "manual is written anyway and its check page says why).")
 
 
 def configure(p):
@@ -29,15 +30,19 @@ def configure(p):
     p.add_argument("--image-width", type=opt.integer(300, 4000), default=1000, metavar="PX",
                    help="width of the step pictures in pixels, 300..4000 (height is 0.76 of it)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    from dissect.puzzle_input import add_no_verify
+    add_no_verify(p)
 
 
 def run(args) -> int:
     from dissect.progress import Progress, warn
-    from solver.puzzle import load
+    from dissect.io import check_output_dir
+    from dissect.puzzle_input import load_checked
 
     from .writer import write_manual
 
-    puzzle = load(args.puzzle)
+    check_output_dir(args.output, inputs=[args.puzzle, args.fab, args.sim])
+    puzzle = load_checked(args.puzzle, verify=not args.no_verify)
     bar = Progress("manual", quiet=args.quiet)
 
     def progress(done, total, note):

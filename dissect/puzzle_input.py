@@ -1,0 +1,30 @@
+"""Reading the puzzle a downstream command (fab, sim, manual) works on.
+
+Those commands refuse a puzzle the checker rejects, with its first reason
+(exit 2), so that no print job, steadiness verdict or manual is made for a
+puzzle that cannot be assembled; `--no-verify` lets them go on anyway.
+"""
+
+
+def add_no_verify(p) -> None:
+    p.add_argument("--no-verify", action="store_true",
+                   help="go on with a puzzle that `dissect verify` rejects (default: refuse it, exit 2)")
+
+
+def load_checked(path, verify: bool = True):
+    """The puzzle at `path` (solver.puzzle.load); InputError with the
+    checker's first reason when it is invalid, unless verify is False."""
+    from solver.puzzle import load
+    from solver.verify import verify as check
+
+    from .errors import InputError
+
+    puzzle = load(path)
+    if verify:
+        rep = check(puzzle)
+        if not rep["valid"]:
+            more = len(rep["reasons"]) - 1
+            raise InputError(f"{path} is not a valid puzzle: {rep['reasons'][0]}"
+                             + (f" (and {more} more reason{'s' if more > 1 else ''}: `dissect verify`)" if more else "")
+                             + "; --no-verify goes on anyway")
+    return puzzle
