@@ -65,12 +65,20 @@ def _load_puzzle(puzzle):
     raise InputError(f"puzzle must be a Puzzle or a path, got {type(puzzle).__name__}")
 
 
+MAX_STEM = 64   # characters of a form name used in a file name (file systems allow 255 bytes)
+
+
 def assembled_names(form_names: list[str]) -> dict[str, str]:
     """Form name -> `assembled/<name>.3mf`, the name made safe as a file name
-    (and unique: "a b" and "a_b" become a_b and a_b_2)."""
+    (and unique: "a b" and "a_b" become a_b and a_b_2). A name longer than
+    MAX_STEM is cut and ends in 8 hex digits of its hash; the manifest and
+    the 3MF title keep it whole."""
+    import hashlib
     out, used = {}, set()
     for name in form_names:
         base = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "form"
+        if len(base) > MAX_STEM:
+            base = base[:MAX_STEM - 9] + "_" + hashlib.sha256(name.encode("utf-8")).hexdigest()[:8]
         stem, k = base, 2
         while stem.lower() in used:
             stem, k = f"{base}_{k}", k + 1
@@ -122,28 +130,38 @@ def _centred_mesh(mesh: SolidMesh, R) -> SolidMesh:
     return SolidMesh(pts, mesh.faces)
 
 
-def validate(puzzle, printer_name, out_dir, voxel_size_mm, clearance_mm, slicer_config, label_depth_mm):
-    """Every input check that needs no geometry; returns (puzzle, printer, s, c, user_ini)."""
+def validate(puzzle, printer_name, out_dir, voxel_size_mm, clearance_mm, slicer_config, label_depth_mm,
+             labels: bool = True):
+    """Every input check that needs no geometry; returns (puzzle, printer, s, c, user_ini).
+    Messages name the parameter, or where a value not given came from (the
+    puzzle's voxel_size_mm, the printer profile's clearance)."""
     inputs = [puzzle if isinstance(puzzle, (str, Path)) else None, slicer_config, printer_name]
     puzzle = _load_puzzle(puzzle)
     printer = profiles.load(printer_name)
-    s = puzzle.voxel_size_mm if voxel_size_mm is None else _check_number(voxel_size_mm, "--voxel-size")
+    if voxel_size_mm is None:
+        s, s_what = puzzle.voxel_size_mm, "the puzzle's voxel_size_mm"
+    else:
+        s, s_what = _check_number(voxel_size_mm, "the voxel size"), "the voxel size"
     if not 0 < s <= MAX_VOXEL_SIZE_MM:
-        raise InputError(f"--voxel-size must be > 0 and <= {MAX_VOXEL_SIZE_MM:g} mm, got {s:g}")
-    c = printer.default_clearance_mm if clearance_mm is None else _check_number(clearance_mm, "--clearance")
+        raise InputError(f"{s_what} must be > 0 and <= {MAX_VOXEL_SIZE_MM:g} mm, got {s:g}")
+    if clearance_mm is None:
+        c, c_what = printer.default_clearance_mm, f"the default clearance of printer {printer.key}"
+    else:
+        c, c_what = _check_number(clearance_mm, "the clearance"), "the clearance"
     if c < 0:
-        raise InputError(f"--clearance must be >= 0 mm, got {c:g}")
+        raise InputError(f"{c_what} must be >= 0 mm, got {c:g}")
     if c >= s / 2:
-        raise InputError(f"--clearance {c:g} mm is absurd for {s:g} mm voxels: it must be below "
-                         f"half a voxel ({s / 2:g} mm)")
-    depth = _check_number(label_depth_mm, "--label-depth")
-    if not 0 < depth < s / 2:
-        raise InputError(f"--label-depth must be > 0 and below half a voxel ({s / 2:g} mm), got {depth:g}")
+        raise InputError(f"{c_what} ({c:g} mm) must be below half a voxel: {s_what} is {s:g} mm")
+    if labels:
+        depth = _check_number(label_depth_mm, "the label depth")
+        if not 0 < depth < s / 2:
+            raise InputError(f"the label depth must be > 0 mm and below half a voxel, got {depth:g} mm "
+                             f"({s_what} is {s:g} mm)")
     user_ini = None
     if slicer_config is not None:
         if not printer.sliceable:
-            raise InputError(f"{printer.key} is a {printer.technology} printer: PrusaSlicer G-code "
-                             "(--slicer-config) is for filament printers")
+            raise InputError(f"{printer.key} is a {printer.technology} printer: a PrusaSlicer "
+                             "configuration (G-code) is for filament printers")
         user_ini = slicer.read_user_ini(slicer_config)
     check_output_dir(out_dir, inputs=inputs)
     return puzzle, printer, float(s), float(c), user_ini
@@ -187,7 +205,7 @@ def _plan_pieces(puzzle, printer, s, c, labels, depth, step) -> list[PieceJob]:
             f"{Z:g} mm, {printer.bed_margin_mm:g} mm edge margin)"
             + (f" (nor do pieces {names})" if len(misfits) > 2 else
                f" (nor does piece {names})" if len(misfits) == 2 else "")
-            + (f"; --voxel-size {best:g} or less fits every piece" if best > 2 * c
+            + (f"; a voxel size of {best:g} mm or less fits every piece" if best > 2 * c
                else "; no voxel size fits"))
     return jobs
 
@@ -226,7 +244,7 @@ def run_fab(puzzle, printer_name: str, out_dir, voxel_size_mm: float | None = No
     proceeds (total can grow once the plates are known). Raises InputError
     for bad input (nothing written) and RunFailure if slicing fails."""
     puzzle, printer, s, c, user_ini = validate(puzzle, printer_name, out_dir, voxel_size_mm,
-                                               clearance_mm, slicer_config, label_depth_mm)
+                                               clearance_mm, slicer_config, label_depth_mm, labels)
     h = c / 2
     if s - c < printer.min_wall_mm:
         warn(f"voxels of {s:g} mm less the {c:g} mm clearance leave walls thinner than "
