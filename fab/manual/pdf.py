@@ -4,10 +4,18 @@ Text is set in DejaVu Sans from matplotlib (solver.render.font_path), so any
 Unicode the manual uses (the minus sign, arrows, non-ASCII form names) prints
 without system fonts. Each Page of the document is exactly one PDF page; the
 layout keeps every block inside the page (figures shrink to the room left).
-The creation date is fixed so the same inputs give the same bytes.
+The creation date is fixed so the same inputs give the same bytes. Words
+longer than MAX_WORD and texts longer than MAX_TEXT characters (a form named
+by 5000 characters) are shortened with an ellipsis in the PDF only, so that
+every table row and title fits its page; the HTML keeps them whole. DejaVu
+covers Latin, Greek and Cyrillic; `missing_glyphs` lists what it cannot set
+(CJK, emoji), which the manual reports as a warning.
 """
 from __future__ import annotations
 
+import dataclasses
+import logging
+import unicodedata
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -19,6 +27,8 @@ from solver.render import font_path
 from .document import Animation, Cell, Contents, Document, Facts, Figure, Figures, Grid, Page, Para, Table
 
 FIXED_DATE = datetime(2026, 1, 1, tzinfo=timezone.utc)
+MAX_WORD = 48
+MAX_TEXT = 400
 FONT = "DejaVu"
 INK = (35, 35, 35)
 GREY = (110, 110, 110)
@@ -228,13 +238,50 @@ def _page(pdf: FPDF, out_dir: Path, page: Page, links: dict) -> None:
             raise TypeError(f"unknown block {type(b).__name__}")
 
 
+def _short(text: str) -> str:
+    words = [w if len(w) <= MAX_WORD else w[:MAX_WORD - 1] + "…" for w in text.split(" ")]
+    text = " ".join(words)
+    return text if len(text) <= MAX_TEXT else text[:MAX_TEXT - 1] + "…"
+
+
+def _map_text(obj, fn):
+    """A copy of a document (dataclasses, lists, tuples, dicts) with fn applied to every string."""
+    if isinstance(obj, str):
+        return fn(obj)
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return dataclasses.replace(obj, **{f.name: _map_text(getattr(obj, f.name), fn)
+                                           for f in dataclasses.fields(obj) if f.init})
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(_map_text(v, fn) for v in obj)
+    if isinstance(obj, dict):
+        return {k: _map_text(v, fn) for k, v in obj.items()}
+    return obj
+
+
+def missing_glyphs(doc: Document) -> list[str]:
+    """Characters of the document's text that the PDF font has no glyph for."""
+    from fontTools.ttLib import TTFont
+    chars: set[str] = set()
+    _map_text(doc, lambda t: chars.update(t) or t)
+    cmap = TTFont(font_path(), lazy=True).getBestCmap()
+    return sorted(c for c in chars if ord(c) not in cmap and not c.isspace()
+                  and not unicodedata.category(c).startswith("C"))
+
+
 def write_pdf(doc: Document, out_dir: Path, name: str = "manual.pdf") -> int:
     """Write `out_dir/name` (images are read from out_dir); returns the page count."""
     out_dir = Path(out_dir)
+    doc = _map_text(doc, _short)
     pdf = _ManualPDF(doc.title)
     # One PDF page per document page, so every link target is known up front.
     links = {p.anchor: pdf.add_link(page=i + 1) for i, p in enumerate(doc.pages)}
-    for page in doc.pages:
-        _page(pdf, out_dir, page, links)
-    pdf.output(str(out_dir / name))
+    log = logging.getLogger("fpdf")
+    level = log.level
+    log.setLevel(logging.ERROR)    # missing glyphs: reported once by the caller (missing_glyphs)
+    try:
+        for page in doc.pages:
+            _page(pdf, out_dir, page, links)
+        pdf.output(str(out_dir / name))
+    finally:
+        log.setLevel(level)
     return pdf.pages_count

@@ -19,7 +19,7 @@ from dissect.io import check_output_dir, replaced_dir
 from . import compose as C
 from .html import write_html
 from .inputs import read_fab, read_sim
-from .pdf import write_pdf
+from .pdf import missing_glyphs, write_pdf
 from .plan import plan
 from .scene import common_scale, render_form, render_piece, shoot_move, view_name
 
@@ -147,6 +147,11 @@ def write_manual(puzzle, out_dir, fab_dir=None, sim_report=None, gif: bool = Fal
         doc = C.compose(puzzle, title, sections,
                         {"cover": cover, "cover_aspect": COVER_ASPECT, "parts": parts, "part_aspect": PART_ASPECT,
                          "steps": shots, "gif": gif_name}, report, fab, sim, warnings)
+        missing = missing_glyphs(doc)
+        if missing:
+            warnings.append(f"the PDF font (DejaVu Sans: Latin, Greek, Cyrillic) has no glyph for "
+                            f"{' '.join(missing[:12])}{' …' if len(missing) > 12 else ''}; the PDF leaves "
+                            "them out, manual.html shows them")
         pages = write_pdf(doc, tmp)
         tick("manual.pdf")
         write_html(doc, tmp)
