@@ -62,6 +62,16 @@ def _read_json_object(path: Path, what: str) -> dict:
     return data
 
 
+def _check_kind(data: dict, source: str, what: str, keys: tuple[str, ...], made_by: str) -> None:
+    """A document of another kind (a puzzle given as the sim report) is an
+    input error, not a report with every field unknown."""
+    if data.get("format") == "steady-dissection-puzzle":
+        raise InputError(f"{source} is a puzzle, not a {what} (give the {made_by})")
+    if not all(isinstance(data.get(k), list) for k in keys):
+        raise InputError(f"{source} is not a {what}: it has no {' and '.join(keys)} list "
+                         f"(give the {made_by})")
+
+
 def format_duration(seconds: float | None) -> str | None:
     """Seconds as the slicer writes them ('1h 25m 30s', '3m 5s', '40s'); None stays None."""
     if seconds is None:
@@ -119,11 +129,12 @@ def read_fab(fab_dir) -> FabInfo:
     """Read FAB_DIR/manifest.json (InputError if the directory or file is missing)."""
     d = Path(fab_dir)
     if not d.exists():
-        raise InputError(f"--fab {d}: no such directory")
+        raise InputError(f"fab folder {d}: no such directory")
     path = d / "manifest.json" if d.is_dir() else d
     if d.is_dir() and not path.exists():
-        raise InputError(f"--fab {d} has no manifest.json (run `dissect fab` first)")
+        raise InputError(f"fab folder {d} has no manifest.json (run `dissect fab` first)")
     m = _read_json_object(path, "fab manifest")
+    _check_kind(m, str(path), "fab manifest", ("pieces", "plates"), "manifest.json that `dissect fab` writes")
     pieces = {}
     for p in _list(m.get("pieces")):
         p = _dict(p)
@@ -192,6 +203,7 @@ def read_sim(report) -> SimInfo:
         if path.is_dir():
             path = path / "sim.json"
         data, source = _read_json_object(path, "sim report"), str(path)
+    _check_kind(data, source, "sim report", ("forms",), "sim.json that `dissect sim -o` writes or its --json output")
     forms = []
     for k, f in enumerate(_list(data.get("forms"))):
         f = _dict(f)
