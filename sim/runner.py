@@ -37,7 +37,7 @@ def check_request(puzzle, forms, tests, params: SimParams) -> tuple[list[int], t
     tests = tuple(tests)
     bad = [t for t in tests if t not in TEST_FAMILIES]
     if bad or not tests:
-        raise InputError(f"--tests must name some of {','.join(TEST_FAMILIES)}, got {','.join(tests) or 'nothing'}")
+        raise InputError(f"the tests must be some of {','.join(TEST_FAMILIES)}, got {','.join(tests) or 'nothing'}")
     p = params
     checks = [
         (p.friction >= 0 and p.friction <= 2, f"friction must be between 0 and 2, got {p.friction}"),

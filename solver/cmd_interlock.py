@@ -37,6 +37,14 @@ def configure(p):
     p.add_argument("-o", "--output", required=True, type=opt.nonempty("output folder name"), metavar="DIR", help="output directory")
 
 
+# What to try after each kind of failure (interlock.failure_message says what failed).
+HINTS = {
+    "time": "try a longer --time-limit, another --seed, fewer --pieces or without --equal",
+    "infeasible": "use fewer --pieces, drop --equal or try --model generalized",
+    "exhausted": "try another --seed, --method exact or fewer --pieces",
+}
+
+
 def run(args) -> int:
     from dissect.errors import RunFailure
     from dissect.io import check_output_dir
@@ -50,7 +58,8 @@ def run(args) -> int:
     res, message = run_interlock(args.shape, req, out, resolution=args.resolution, up=args.up,
                                  voxel_size_mm=args.voxel_size, quiet=args.quiet)
     if res.labels is None:
-        raise RunFailure(f"{message}; see {out}/partial/report.json")
+        hint = HINTS.get(res.failure, "")
+        raise RunFailure(f"{message}; {hint + '; ' if hint else ''}see {out}/partial/report.json")
     if not args.quiet:
         sizes = res.report["piece_sizes"]
         v = res.report["verify"]

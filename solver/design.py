@@ -35,11 +35,12 @@ class DesignResult:
 
 def check_request(voxels: int, pieces: int) -> None:
     if pieces < 2:
-        raise InputError(f"--pieces {pieces}: a dissection puzzle needs at least 2 pieces")
+        raise InputError(f"{pieces} pieces: a dissection puzzle needs at least 2")
     if voxels / pieces < MIN_PIECE_VOXELS:
         most = voxels // MIN_PIECE_VOXELS
-        raise InputError(f"--pieces {pieces} is too many for {voxels} voxels (at most {most} at this "
-                         f"resolution, {MIN_PIECE_VOXELS} voxels a piece); raise --resolution or lower --pieces")
+        raise InputError(f"{pieces} pieces are too many for {voxels} voxels (at most {most} at this "
+                         f"resolution, {MIN_PIECE_VOXELS} voxels a piece); raise the resolution or ask for "
+                         "fewer pieces")
 
 
 def to_puzzle(state: State, models, voxel_size_mm: float, meta: dict) -> Puzzle:

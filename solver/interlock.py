@@ -82,20 +82,20 @@ def check_request(voxels: int, req: Request) -> None:
     """Bad requests exit 2 with one line (InputError)."""
     m = req.pieces
     if m < 2:
-        raise InputError(f"--pieces {m}: an interlocking puzzle needs at least 2 pieces")
+        raise InputError(f"{m} pieces: an interlocking puzzle needs at least 2")
     if voxels / m < MIN_PIECE_VOXELS:
-        raise InputError(f"--pieces {m} is too many for {voxels} voxels (at most {voxels // MIN_PIECE_VOXELS}, "
+        raise InputError(f"{m} pieces are too many for {voxels} voxels (at most {voxels // MIN_PIECE_VOXELS}, "
                          f"{MIN_PIECE_VOXELS} voxels a piece); use a larger shape or fewer pieces")
     if req.model not in MODELS:
-        raise InputError(f"--model {req.model!r}: use one of {', '.join(MODELS)}")
+        raise InputError(f"interlocking model {req.model!r}: use one of {', '.join(MODELS)}")
     if req.method not in METHODS:
-        raise InputError(f"--method {req.method!r}: use one of {', '.join(METHODS)}")
+        raise InputError(f"search method {req.method!r}: use one of {', '.join(METHODS)}")
     if req.method == "tree" and req.model == "recursive":
-        raise InputError("--method tree builds generalized interlocking only (the construction tree "
-                         "checks generalized interlocking of each step); use --method exact or auto "
-                         "for --model recursive")
+        raise InputError("the tree search builds generalized interlocking only (the construction tree "
+                         "checks generalized interlocking of each step); use the exact or auto method "
+                         "for recursive interlocking")
     if not req.time_limit > 0:
-        raise InputError(f"--time-limit {req.time_limit}: must be positive")
+        raise InputError(f"time limit {req.time_limit}: must be a positive number of seconds")
 
 
 def choose_method(voxels: int, req: Request) -> str:
@@ -192,16 +192,14 @@ def to_puzzle(shape, labels: np.ndarray, dirs: list[int], voxel_size_mm: float, 
 
 
 def failure_message(res: Result, req: Request) -> str:
-    """One line saying why no puzzle was written and what to try."""
+    """One line saying why no puzzle was written (cmd_interlock.HINTS adds what to try)."""
     what = f"{req.pieces} {req.model} interlocking pieces" + (" of equal size" if req.equal else "")
     if res.failure == "time":
-        return (f"no puzzle of {what} within --time-limit {req.time_limit:g} s ({res.method} search); "
-                "try a longer --time-limit, another --seed, fewer --pieces or without --equal")
+        return f"no puzzle of {what} within the time limit of {req.time_limit:g} s ({res.method} search)"
     if res.failure == "infeasible":
         return (f"no puzzle of {what} exists for this shape: the exact search proved it "
-                "(every cut was ruled out); use fewer --pieces, drop --equal or try --model generalized")
-    return (f"no puzzle of {what}: the construction tree was exhausted; try another --seed, "
-            "--method exact or fewer --pieces")
+                "(every cut was ruled out)")
+    return f"no puzzle of {what}: the construction tree was exhausted"
 
 
 def summary(report: dict) -> dict:

@@ -493,7 +493,7 @@ def solve(occ: np.ndarray, m: int, lo: int, hi: int, model: str = "generalized",
         from pysat.solvers import Solver
     except ModuleNotFoundError:
         from dissect.errors import RunFailure
-        raise RunFailure("the exact search needs python-sat (pip install python-sat), or use --method tree")
+        raise RunFailure("the exact search needs python-sat (pip install python-sat), or use the tree search")
 
     stats = ExactStats()
     t0 = time.perf_counter()

@@ -64,6 +64,8 @@ def primitive(spec: str) -> Shape:
 
 def load_shape(spec: str, resolution: int = 16, up: str = "z") -> Shape:
     """A primitive (see module doc) or a mesh file voxelized at `resolution`."""
+    if not str(spec).strip():
+        raise InputError("the shape is empty; give a mesh file, cube:N or box:AxBxC")
     if is_primitive(spec):
         return primitive(spec)
     if ":" in spec and not any(spec.lower().endswith(s) for s in (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")):

@@ -126,6 +126,8 @@ def load_mesh(path, up: str = "z"):
     take the result back to file coordinates."""
     import trimesh
 
+    if not str(path).strip():
+        raise InputError("the mesh file name is empty")
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such file")

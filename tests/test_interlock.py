@@ -254,7 +254,7 @@ def test_cli_time_limit_exit_1_partial_and_keeps_old_output(cli, tmp_path):
     r = cli("interlock", "cube:4", "-m", "12", "--model", "recursive", "--equal", "--time-limit", "0.01",
             "--quiet", "-o", out)
     assert r.returncode == 1
-    assert "no puzzle of 12 recursive interlocking pieces of equal size within --time-limit 0.01 s" in r.stderr
+    assert "no puzzle of 12 recursive interlocking pieces of equal size within the time limit of 0.01 s" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
     assert (out / "puzzle.json").read_bytes() == before
     rep = json.loads((out / "partial" / "report.json").read_text())
