@@ -78,9 +78,6 @@ def check_output_dir(path, inputs=()) -> Path:
                 raise InputError(f"output {path} exists and is not a folder")
             if not os.access(path, os.W_OK | os.X_OK):
                 raise InputError(f"output folder {path} is not writable")
-            if any(path.iterdir()) and not any((path / m).exists() for m in OUTPUT_MARKERS):
-                raise InputError(f"output folder {path} holds files that are not an output of dissect; "
-                                 "it would be replaced whole: choose a new or empty folder")
         target = path.resolve()
         if _inside(Path.cwd().resolve(), target):
             raise InputError(f"output folder {path} is (or holds) the current folder; it is replaced "
@@ -89,6 +86,9 @@ def check_output_dir(path, inputs=()) -> Path:
             if inp is not None and _inside(Path(inp).resolve(), target):
                 raise InputError(f"output folder {path} holds the input {inp}; it is replaced whole: "
                                  "write to another folder")
+        if path.is_dir() and any(path.iterdir()) and not any((path / m).exists() for m in OUTPUT_MARKERS):
+            raise InputError(f"output folder {path} holds files that are not an output of dissect; "
+                             "it would be replaced whole: choose a new or empty folder")
         probe = target.parent
         while not probe.exists():
             probe = probe.parent
@@ -157,10 +157,13 @@ def swap_in(new, target) -> None:
                 os.rename(old, target)
                 raise
     except OSError as exc:
-        if holder is not None and old is not None and not old.exists():
+        why = exc.strerror or exc
+        if holder is not None and old is not None and old.exists() and not target.exists():
+            raise InputError(f"cannot replace the output folder {target} ({why}); the previous "
+                             f"output is in {old}") from None
+        if holder is not None:
             shutil.rmtree(holder, ignore_errors=True)
-        raise InputError(f"cannot replace the output folder {target} ({exc.strerror or exc}); "
-                         "it was left as it was") from None
+        raise InputError(f"cannot replace the output folder {target} ({why}); it was left as it was") from None
     try:
         shutil.rmtree(holder or old)
     except OSError as exc:

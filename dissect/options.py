@@ -82,6 +82,18 @@ def nonempty(what):
     return parse
 
 
+def choice_list(choices):
+    """A comma-separated list of some of `choices` (at least one)."""
+    def parse(text):
+        items = tuple(t.strip() for t in str(text).split(",") if t.strip())
+        bad = [t for t in items if t not in choices]
+        if bad or not items:
+            raise argparse.ArgumentTypeError(f"{(bad[0] if bad else text)!r} is not one of {', '.join(choices)}")
+        return ",".join(items)
+    parse.__name__ = "list"
+    return parse
+
+
 # The options several commands share.
 pieces = integer(2)
 resolution = integer(4, 64)

@@ -33,7 +33,7 @@ def configure(p):
     p.add_argument("puzzle", type=opt.nonempty("puzzle file name"), metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
     p.add_argument("--form", default="all", metavar="NAME|all",
                    help="form to test (several: comma-separated), or all")
-    p.add_argument("--tests", default="shake,drop", metavar="LIST",
+    p.add_argument("--tests", default="shake,drop", metavar="LIST", type=opt.choice_list(("shake", "drop")),
                    help="comma-separated test families: shake (held + on a table, x y z), "
                         "drop (onto a blanket and a hard floor)")
     p.add_argument("--friction", type=opt.number(0, 2), default=None, metavar="MU",

@@ -36,7 +36,7 @@ def test_every_output_exists(built):
                 "manual/manual.html"):
         assert (out / rel).exists(), rel
     assert list((out / "fab" / "pieces").glob("piece_*.stl"))
-    assert not [p for p in out.rglob("*") if p.name.endswith((".tmp", ".partial"))]
+    assert not [p for p in out.parent.rglob("*") if p.name.startswith(".")]
 
 
 def test_ids_agree(built):
@@ -102,12 +102,17 @@ def test_a_new_design_drops_the_old_builds_later_outputs(cli, tmp_path):
 
 
 def test_ctrl_c_leaves_no_half_written_file(tmp_path):
+    """The build is staged beside DIR: Ctrl-C in the sim stage leaves the
+    earlier build in DIR whole and nothing of this one (issue 18, item 1)."""
     import signal
     import subprocess
     import sys
     import time
     from tests.conftest import ROOT
     out = tmp_path / "out"
+    out.mkdir()
+    (out / "puzzle.json").write_text('{"earlier": true}')
+    (out / "sim.json").write_text("{}")
     # A runner that started us in the background may have SIGINT ignored, and
     # children inherit that: give the build the default disposition (Python
     # then installs its KeyboardInterrupt handler), as in a terminal.
@@ -116,16 +121,14 @@ def test_ctrl_c_leaves_no_half_written_file(tmp_path):
                          cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 240
-    while not (out / "fab" / "manifest.json").exists() and p.poll() is None and time.time() < deadline:
+    while not list(tmp_path.glob(".out.*/fab/manifest.json")) and p.poll() is None and time.time() < deadline:
         time.sleep(0.1)
     assert p.poll() is None, "the build ended before the sim stage"
     time.sleep(1.0)                      # well inside the sim stage (it takes 10-30 s)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
-    # what was written is whole: earlier stages complete, the interrupted one absent
-    json.loads((out / "puzzle.json").read_text())
-    json.loads((out / "fab" / "manifest.json").read_text())
-    assert not (out / "sim.json").exists() and not (out / "sim").exists() and not (out / "manual").exists()
-    leftovers = [q for q in tmp_path.rglob("*") if q.name.endswith(".partial") or ".tmp" in q.name]
+    assert sorted(q.name for q in out.iterdir()) == ["puzzle.json", "sim.json"]
+    assert (out / "puzzle.json").read_text() == '{"earlier": true}'
+    leftovers = [q for q in tmp_path.rglob("*") if q.name.startswith(".")]
     assert leftovers == []

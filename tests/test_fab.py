@@ -348,7 +348,7 @@ def test_piece_too_big_names_it_and_a_voxel_size(tmp_path):
     g[4:] = 2
     puzzle = from_label_grids([g], ["bar"], voxel_size_mm=10.0)
     with pytest.raises(InputError, match=r"piece \d .*does not fit the build volume of Original Prusa MINI\+"
-                                         r".*--voxel-size 45 or less fits every piece"):
+                                         r".*a voxel size of 45 mm or less fits every piece"):
         run_fab(puzzle, "prusa-mini", tmp_path / "o", voxel_size_mm=60, labels=False, gcode=False)
     assert not (tmp_path / "o").exists()
 

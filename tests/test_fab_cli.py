@@ -31,9 +31,9 @@ def test_printers_lists_profiles(cli):
 
 @pytest.mark.parametrize("extra, message", [
     (["--printer", "prusa-mk9"], "unknown printer 'prusa-mk9'; valid printers: bambu-p1s, bambu-x1c"),
-    (["--printer", "prusa-mk4", "--clearance", "-0.1"], "--clearance must be >= 0"),
-    (["--printer", "prusa-mk4", "--clearance", "2"], "absurd for 4 mm voxels"),
-    (["--printer", "prusa-mk4", "--voxel-size", "0"], "--voxel-size must be > 0"),
+    (["--printer", "prusa-mk4", "--clearance", "-0.1"], "argument --clearance: must be >= 0"),
+    (["--printer", "prusa-mk4", "--clearance", "2"], "the clearance (2 mm) must be below half a voxel: the puzzle's voxel_size_mm is 4 mm"),
+    (["--printer", "prusa-mk4", "--voxel-size", "0"], "argument --voxel-size: must be > 0"),
     (["--printer", "prusa-mk4", "--slicer-config", "/nonexistent.ini"], "no such file"),
     (["--printer", "formlabs-form3", "--voxel-size", "60"], "does not fit the build volume of Formlabs Form 3"),
 ])

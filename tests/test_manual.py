@@ -179,13 +179,13 @@ def test_two_different_forms_and_parts_pages(tmp_path):
     assert res["pages"] == pdf_pages(res["pdf"]) == page_count(3, 8)
     # many pieces: the parts list runs over several pages
     assert page_count(PARTS_PER_PAGE + 1, 0) == 1 + 2 + 1
-    # a smaller manual written over it leaves no stale pictures behind (other files stay)
+    # a smaller manual written over it replaces the folder whole: no stale pictures, no other files
     (tmp_path / "m" / "notes.txt").write_text("mine")
     small = write_manual(stack_and_row(2), tmp_path / "m", image_width=WIDTH)
     assert len(small["steps"]) == 2 + 1 + 2
     on_disk = sorted(p.name for p in (tmp_path / "m" / "images").iterdir())
     assert on_disk == sorted(Path(p).name for p in small["images"])
-    assert (tmp_path / "m" / "notes.txt").read_text() == "mine"
+    assert not (tmp_path / "m" / "notes.txt").exists()
 
 
 def _manifest(sliced: bool) -> dict:
@@ -257,7 +257,7 @@ def test_cli_gif_and_failures_keep_existing_output(cli, tmp_path):
     puzzle = tmp_path / "stack.json"
     pz.save(stack_and_row(3), puzzle)
     out = tmp_path / "out"
-    r = cli("manual", puzzle, "-o", out, "--gif", "--quiet", "--image-width", "320")
+    r = cli("manual", puzzle, "-o", out, "--gif", "--quiet", "--image-width", "320", "--no-verify")
     assert r.returncode == 0, r.stderr
     assert "8 steps" in r.stdout
     gif = Image.open(out / "reconfigure.gif")
@@ -272,9 +272,9 @@ def test_cli_gif_and_failures_keep_existing_output(cli, tmp_path):
 
     bad_sim = tmp_path / "sim.json"
     bad_sim.write_text("not json")
-    r = cli("manual", puzzle, "-o", out, "--sim", bad_sim)
+    r = cli("manual", puzzle, "-o", out, "--sim", bad_sim, "--no-verify")
     assert r.returncode == 2 and "not JSON" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert (out / "manual.pdf").read_bytes() == before
-    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".partial")]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
     r = cli("manual", tmp_path / "missing.json", "-o", tmp_path / "new")
     assert r.returncode == 2 and not (tmp_path / "new").exists()

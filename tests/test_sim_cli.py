@@ -23,7 +23,7 @@ def test_unsteady_puzzle_exits_1_and_names_the_pieces(cli, tmp_path):
     path = tmp_path / "blocks.json"
     save(samples.make_puzzle(samples.blocks_grid(), name="blocks"), path)
     out = tmp_path / "out"
-    r = cli("sim", path, "--tests", "shake,drop", "-o", out, *QUICK)
+    r = cli("sim", path, "--tests", "shake,drop", "-o", out, "--no-verify", *QUICK)   # not interlocking
     assert r.returncode == 1, r.stderr
     assert "NOT steady" in r.stdout and "moved" in r.stdout
     rep = json.loads((out / "sim.json").read_text())
@@ -41,7 +41,7 @@ def test_bad_input_exits_2_with_one_line(cli, tmp_path):
              (["sim", path, "--friction", "-1"], "friction"),
              (["sim", path, "--form", "nope"], "form 'nope'"),
              (["sim", path, "--drops", "0"], "drops"),
-             (["sim", path, "--voxel-size", "0"], "voxel size")]
+             (["sim", path, "--voxel-size", "0"], "--voxel-size")]
     for args, words in cases:
         r = cli(*args, "--quiet")
         assert r.returncode == 2, (args, r.stderr)

@@ -13,8 +13,8 @@ def configure(p):
     from dissect import options as opt
     p.add_argument("puzzle", type=opt.nonempty("puzzle file name"), metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
     p.add_argument("-o", "--output", metavar="DIR", required=True, type=opt.nonempty("output folder name"),
-                   help=("output directory (required; created if missing; the files of an "
-                                    "earlier manual there are replaced, other files are kept)"))
+                   help=("output directory (required; created if missing; an earlier manual "
+                                    "there is replaced whole)"))
     p.add_argument("--fab", metavar="FAB_DIR", default=None,
                    help=("output directory of `dissect fab`: adds printer, material, clearance, "
                                     "plates, print time and filament to the cover (default: none)"))
