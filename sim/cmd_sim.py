@@ -28,6 +28,15 @@ PARAM_OPTIONS = [
 ]
 
 
+# The range of each of them, (low, high, low excluded), as sim.runner.check_request
+# has it: a value outside stops the command while parsing, naming the flag.
+PARAM_RANGES = {
+    "--fit-pressure": (0, 1000, False), "--shake-hz": (0, 50, True), "--shake-amplitude": (0, 200, False),
+    "--shake-seconds": (0, 60, True), "--density": (0, 25, True), "--tolerance": (0, None, True),
+    "--tolerance-deg": (0, None, True), "--time-step": (0, 0.002, True),
+}
+
+
 def configure(p):
     from dissect import options as opt
     p.add_argument("puzzle", type=opt.nonempty("puzzle file name"), metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)")
@@ -45,7 +54,8 @@ def configure(p):
     p.add_argument("--voxel-size", type=opt.voxel_size, default=None, metavar="MM",
                    help="voxel edge in mm (default: the puzzle's voxel_size_mm)")
     for flag, _, metavar, text in PARAM_OPTIONS:
-        p.add_argument(flag, type=opt.number(), default=None, metavar=metavar, help=text)
+        lo, hi, lo_open = PARAM_RANGES[flag]
+        p.add_argument(flag, type=opt.number(lo, hi, lo_open=lo_open), default=None, metavar=metavar, help=text)
     p.add_argument("--strict", action="store_true", help="hard-floor drops count toward steady")
     p.add_argument("--seed", type=opt.seed, default=0, metavar="S", help="seed for the drop orientations (default 0)")
     p.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
