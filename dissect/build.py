@@ -16,7 +16,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import DissectError
+from .errors import DissectError, InputError
 from .progress import Progress
 
 STAGES = ("design", "verify", "fab", "sim", "manual")
@@ -60,7 +60,11 @@ def build(mesh_a, mesh_b, params, resolution: int, up_a: str, up_b: str, printer
     from .io import replaced_dir
 
     out = Path(out_dir)
-    load_printer(printer)          # an unknown printer fails now, not after the design
+    prof = load_printer(printer)   # an unknown printer fails now, not after the design
+    c = prof.default_clearance_mm if clearance_mm is None else clearance_mm
+    if not 0 <= c < voxel_size_mm / 2:     # fab's rule, checked before the design runs
+        raise InputError(f"the clearance ({c:g} mm{'' if clearance_mm is not None else ', the printer default'}) "
+                         f"must be below half a voxel: the voxel size is {voxel_size_mm:g} mm")
     res = BuildResult()
     failure = None
     with replaced_dir(out) as tmp:

@@ -46,12 +46,16 @@ HINTS = {
 
 
 def run(args) -> int:
-    from dissect.errors import RunFailure
+    from dissect.errors import InputError, RunFailure
     from dissect.io import check_output_dir
 
     from .interlock import Request
     from .interlock_io import run_interlock
 
+    if args.method == "tree" and args.model == "recursive":
+        raise InputError("--method tree builds generalized interlocking only (the construction tree "
+                         "checks generalized interlocking of each step); use --method exact or auto "
+                         "for --model recursive")
     out = check_output_dir(args.output, inputs=[args.shape])
     req = Request(pieces=args.pieces, equal=args.equal, model=args.model, method=args.method,
                   seed=args.seed, time_limit=args.time_limit)

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from dissect.errors import InputError
 from dissect.io import write_json_atomic
 from dissect.progress import Progress, warn
 
@@ -18,6 +19,7 @@ def run_design(mesh_a, mesh_b, params: Params, resolution: int, up_a: str, up_b:
                voxel_size_mm: float, out_dir, quiet: bool = False, progress=None) -> DesignResult:
     """Voxelize, design and write DIR/puzzle.json, report.json and previews
     (or DIR/partial/ on failure). Raises InputError for bad input."""
+    check_values(voxel_size_mm=voxel_size_mm, time_limit=params.time_limit)
     a, b, vparams = voxelize_pair(mesh_a, mesh_b, resolution, up_a, up_b, tuple(form_names(mesh_a, mesh_b)))
     for m in (a, b):
         for w in m.mesh.warnings:
@@ -39,6 +41,15 @@ def run_design(mesh_a, mesh_b, params: Params, resolution: int, up_a: str, up_b:
     write_run(out_dir, res.puzzle, res.report,
               None if res.partial is None else lambda part: _write_partial(res.partial, (a, b), part, params.pieces))
     return res
+
+
+def check_values(**values) -> None:
+    """Positive finite numbers (a puzzle.json with voxel_size_mm null, or a
+    search that never ends, would come of anything else)."""
+    import math
+    for name, v in values.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise InputError(f"{name.replace('_', ' ').replace(' mm', '')} must be a positive finite number, got {v!r}")
 
 
 def _write_partial(state, models, part, m: int) -> None:

@@ -24,6 +24,8 @@ def run_interlock(spec: str, req: Request, out_dir, resolution: int = 16, up: st
     from .interlock import check_request
     from .verify import verify
 
+    from .designio import check_values
+    check_values(voxel_size_mm=voxel_size_mm, time_limit=req.time_limit)
     shape = load_shape(spec, resolution, up)
     for w in shape.warnings:
         warn(w)

@@ -63,10 +63,10 @@ def test_same_seed_same_bytes(cli, tmp_path, meshes):
     assert (o1 / "puzzle.json").read_bytes() == (o2 / "puzzle.json").read_bytes()
 
 
-@pytest.mark.parametrize("args,needle", [(["--pieces", "1"], "at least 2"),
+@pytest.mark.parametrize("args,needle", [(["--pieces", "1"], "argument --pieces/-m: must be a whole number >= 2"),
                                          (["--pieces", "400", "-r", "6"], "too many"),
                                          (["--pieces", "4", "-r", "3"], "outside 4..64"),
-                                         (["--pieces", "4", "--time-limit", "-1"], "positive")])
+                                         (["--pieces", "4", "--time-limit", "-1"], "argument --time-limit: must be > 0")])
 def test_impossible_requests_exit_2(cli, tmp_path, meshes, args, needle):
     r, out = design(cli, tmp_path, meshes["cube"], meshes["cube"], *args)
     assert r.returncode == 2, r.stderr

@@ -385,14 +385,13 @@ def test_rerun_removes_files_of_the_earlier_run(tmp_path):
                      .replace("[180, 180, 180]", "[60, 45, 40]"))
     puzzle = samples.make_puzzle(samples.slabs_grid(6, 6), None, "slabs", voxel_size_mm=S)
     out = tmp_path / "o"
-    (out).mkdir()
-    (out / "notes.txt").write_text("mine")
     first = run_fab(puzzle, str(small), out, labels=False, gcode=False)
     assert first["totals"]["plates"] >= 2
+    (out / "notes.txt").write_text("mine")
     second = run_fab(puzzle, "prusa-mk4", out, labels=False, gcode=False)
     assert second["totals"]["plates"] == 1
     assert sorted(p.name for p in out.glob("plate_*")) == ["plate_1.3mf"]
-    assert (out / "notes.txt").read_text() == "mine"
+    assert not (out / "notes.txt").exists()          # the folder is replaced whole (issue 18)
 
 
 def test_assembled_file_names_are_safe_and_unique():

@@ -273,10 +273,10 @@ def test_cli_tree_failure_writes_partial(cli, tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (["sphere:4", "-m", "4"], "unknown primitive 'sphere'"),
-    (["cube:4", "-m", "1"], "--pieces 1: an interlocking puzzle needs at least 2 pieces"),
-    (["cube:4", "-m", "17"], "--pieces 17 is too many for 64 voxels (at most 16"),
+    (["cube:4", "-m", "1"], "argument --pieces/-m: must be a whole number >= 2, got 1"),
+    (["cube:4", "-m", "17"], "17 pieces are too many for 64 voxels (at most 16"),
     (["cube:4", "-m", "4", "--model", "recursive", "--method", "tree"], "--method tree builds generalized"),
-    (["cube:4", "-m", "4", "--time-limit", "0"], "--time-limit 0.0: must be positive"),
+    (["cube:4", "-m", "4", "--time-limit", "0"], "argument --time-limit: must be > 0, got 0"),
 ])
 def test_cli_bad_input_exit_2_nothing_written(cli, tmp_path, args, message):
     out = tmp_path / "never"
