@@ -3,22 +3,24 @@
 On success DIR/puzzle.json, DIR/report.json, a picture per form
 (DIR/<form>.png) and DIR/overview.png; on failure DIR/partial/report.json plus
 whatever the caller's partial writer adds, never DIR/puzzle.json. A success
-replaces DIR whole (dissect.io.replaced_dir: built in a sibling folder and
+replaces DIR whole (dissect.core.io.replaced_dir: built in a sibling folder and
 swapped in, so a stale partial/ of an earlier failure goes too); a failure
 leaves the earlier result in DIR whole and replaces only DIR/partial/.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Callable
 
-from dissect.io import replaced_dir, write_json_atomic
+from dissect.core.io import replaced_dir, write_json_atomic
+from dissect.core.puzzle import save
+from dissect.render.preview import form_image, puzzle_overview
 
-from .preview import form_image, puzzle_overview
-from .puzzle import save
 
-
-def write_run(out_dir, puzzle, report: dict, write_partial: Callable[[Path], None] | None = None) -> None:
+def write_run(
+    out_dir, puzzle, report: dict, write_partial: Callable[[Path], None] | None = None
+) -> None:
     """`puzzle` (solver.puzzle.Puzzle, or None for a failed run) and its
     report into out_dir; `write_partial(dir)` adds a failed run's partial
     result to DIR/partial/."""

@@ -1,16 +1,19 @@
-"""dissect.io: output folders replaced whole, atomic files with the umask's permissions."""
+"""dissect.core.io: output folders replaced whole, atomic files with the umask's permissions."""
+
 import os
 
 import pytest
 
-from dissect import io as dio
-from dissect.errors import InputError
-from dissect.io import check_output_dir, replaced_dir, write_json_atomic
+from dissect.core import io as dio
+from dissect.core.errors import InputError
+from dissect.core.io import check_output_dir, replaced_dir, write_json_atomic
 
 
 def _tree(root):
-    return {str(p.relative_to(root)): (p.read_bytes() if p.is_file() else None)
-            for p in sorted(root.rglob("*"))}
+    return {
+        str(p.relative_to(root)): (p.read_bytes() if p.is_file() else None)
+        for p in sorted(root.rglob("*"))
+    }
 
 
 def test_success_replaces_the_folder_whole(tmp_path):
@@ -21,7 +24,7 @@ def test_success_replaces_the_folder_whole(tmp_path):
     with replaced_dir(out) as tmp:
         (tmp / "puzzle.json").write_text("new")
     assert _tree(out) == {"puzzle.json": b"new"}
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]      # nothing left beside it
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # nothing left beside it
 
 
 def test_failure_leaves_everything_as_it_was(tmp_path):
@@ -33,7 +36,7 @@ def test_failure_leaves_everything_as_it_was(tmp_path):
             (tmp / "puzzle.json").write_text("half")
             raise KeyboardInterrupt
     assert (out / "puzzle.json").read_text() == "old"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]   # no temp dir left behind
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no temp dir left behind
 
 
 def test_folders_made_for_a_failed_output_are_removed(tmp_path):
@@ -57,6 +60,7 @@ def test_a_refused_swap_keeps_the_old_result_whole(tmp_path, monkeypatch):
         if str(dst) == str(out) and str(src).endswith(".new"):
             raise PermissionError(1, "Operation not permitted", str(dst))
         return real(src, dst)
+
     monkeypatch.setattr(dio.os, "rename", rename)
     with pytest.raises(InputError, match="cannot replace the output folder .* left as it was"):
         with replaced_dir(out) as tmp:
@@ -76,6 +80,7 @@ def test_an_old_folder_that_cannot_be_deleted_is_a_warning(tmp_path, monkeypatch
         if k.get("ignore_errors"):
             return real(p, *a, **k)
         raise PermissionError(1, "Operation not permitted", str(p))
+
     monkeypatch.setattr(dio.shutil, "rmtree", rmtree)
     with replaced_dir(out) as tmp:
         (tmp / "report.json").write_text("new")
@@ -96,15 +101,18 @@ def test_files_and_folders_follow_the_umask(tmp_path):
         os.umask(old)
 
 
-@pytest.mark.parametrize("case, words", [
-    ("file", "exists and is not a folder"),
-    ("under_file", "is not a folder"),
-    ("foreign", "not an output of dissect"),
-    ("holds_input", "holds the input"),
-    ("cwd", "current folder"),
-    ("unwritable", "is not writable"),
-    ("proc", "cannot be written"),
-])
+@pytest.mark.parametrize(
+    "case, words",
+    [
+        ("file", "exists and is not a folder"),
+        ("under_file", "is not a folder"),
+        ("foreign", "not an output of dissect"),
+        ("holds_input", "holds the input"),
+        ("cwd", "current folder"),
+        ("unwritable", "is not writable"),
+        ("proc", "cannot be written"),
+    ],
+)
 def test_unusable_output_folders(tmp_path, monkeypatch, case, words):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "afile").write_text("x")

@@ -1,0 +1,216 @@
+"""`dissect build`: two meshes -> designed, verified, fabricated, simulated
+and documented puzzle, in one directory.
+
+Stages run in order - design, verify, fab, sim, manual - and the run stops at
+the first one that fails, with one line naming the stage and what to change.
+The whole build is written into a folder beside DIR and swapped in for DIR
+at the end (dissect.core.io.replaced_dir): DIR holds the earlier build or
+this one, never a mix. When a stage after the design fails, the stages
+before it are swapped in (this run's puzzle with no fab/sim/manual of an
+earlier one); when the design finds no puzzle, DIR keeps the earlier build
+and only DIR/partial/ is replaced; Ctrl-C or an unexpected error leaves DIR
+as it was.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from dissect.core.errors import DissectError, InputError
+from dissect.core.progress import Progress
+from dissect.solver.design.params import Params
+
+STAGES = ("design", "verify", "fab", "sim", "manual")
+
+
+class StageFailure(DissectError):
+    """A stage failed; exit_code is the stage's (2 bad input, 1 failure)."""
+
+    def __init__(self, stage: str, message: str, exit_code: int):
+        super().__init__(f"{stage}: {message}")
+        self.exit_code = exit_code
+        self.stage = stage
+
+
+@dataclass(frozen=True)
+class BuildParams:
+    """What `build` makes: the design's parameters and inputs (section 3's
+    resolution and up axes), and the print job's (printer profile, voxel
+    edge, clearance; None: the profile's), and whether the manual animates
+    the reconfiguration."""
+
+    design: Params
+    printer: str
+    resolution: int = 16
+    up_a: str = "z"
+    up_b: str = "z"
+    voxel_size_mm: float = 8.0
+    clearance_mm: float | None = None
+    gif: bool = False
+
+
+@dataclass
+class BuildResult:
+    seconds: dict = field(default_factory=dict)
+    puzzle: object = None
+    report: dict | None = None
+    manifest: dict | None = None
+    sim: dict | None = None
+    manual: dict | None = None
+
+
+def _bar(stage: str, quiet: bool) -> tuple[Progress, callable]:
+    n = STAGES.index(stage) + 1
+    bar = Progress(f"[{n}/{len(STAGES)} {stage}]", quiet=quiet)
+
+    def cb(done, total, note=""):
+        bar.total = total
+        bar.update(done, note=note)
+
+    return bar, cb
+
+
+def build(mesh_a, mesh_b, params: BuildParams, out_dir, *, quiet: bool = False) -> BuildResult:
+    """Run the five stages on two meshes into `out_dir`; raises StageFailure
+    naming the first stage that failed (the outputs of the stages before it
+    replace `out_dir`; see the module doc)."""
+    import os
+
+    from dissect.core.io import replaced_dir
+    from dissect.fab.profiles import load as load_printer
+
+    out = Path(out_dir)
+    bp = params
+    prof = load_printer(bp.printer)  # an unknown printer fails now, not after the design
+    c = prof.default_clearance_mm if bp.clearance_mm is None else bp.clearance_mm
+    if not 0 <= c < bp.voxel_size_mm / 2:  # fab's rule, checked before the design runs
+        what = (
+            f"`clearance_mm` ({c:g} mm)"
+            if bp.clearance_mm is not None
+            else f"the clearance ({c:g} mm, the default of printer {prof.key})"
+        )
+        raise InputError(
+            f"{what} must be below half a voxel: `voxel_size_mm` is {bp.voxel_size_mm:g} mm"
+        )
+    res = BuildResult()
+    failure = None
+    with replaced_dir(out) as tmp:
+        try:
+            _stages(res, tmp, out, mesh_a, mesh_b, bp, quiet)
+        except StageFailure as exc:
+            if res.puzzle is None:
+                # no new puzzle: the earlier build stays whole, only its partial/ is replaced
+                if (tmp / "partial").is_dir():
+                    with replaced_dir(out / "partial") as part:
+                        os.rmdir(part)
+                        os.rename(tmp / "partial", part)
+                raise
+            failure = exc  # keep what the stages before the failing one wrote
+    if failure is not None:
+        raise failure
+    return res
+
+
+def _stages(res: BuildResult, out: Path, shown: Path, mesh_a, mesh_b, bp: BuildParams, quiet):
+    """Run the stages into the folder `out` (named `shown` in messages)."""
+    from dissect.core.io import replaced_dir, write_json_atomic
+    from dissect.core.verify import verify
+    from dissect.fab.pipeline import run_fab
+    from dissect.manual import write_manual
+    from dissect.sim.runner import simulate
+    from dissect.solver.design.run import run_design
+
+    dp = bp.design
+
+    def timed(stage, fn):
+        t = time.perf_counter()
+        try:
+            value = fn()
+        except DissectError as exc:
+            res.seconds[stage] = time.perf_counter() - t
+            msg = str(exc)
+            raise StageFailure(stage, msg, exc.exit_code) from None
+        res.seconds[stage] = time.perf_counter() - t
+        return value
+
+    bar, cb = _bar("design", quiet)
+    d = timed(
+        "design",
+        lambda: run_design(
+            mesh_a,
+            mesh_b,
+            dp,
+            resolution=bp.resolution,
+            up_a=bp.up_a,
+            up_b=bp.up_b,
+            voxel_size_mm=bp.voxel_size_mm,
+            out_dir=out,
+            quiet=True,
+            progress=cb,
+        ),
+    )
+    bar.close()
+    res.report = d.report
+    if d.puzzle is None:
+        raise StageFailure(
+            "design",
+            f"no puzzle ({d.failure}); try more `pieces`, a higher "
+            "`resolution`, another `seed` or a longer `time_limit_s` "
+            f"(partial result in {shown}/partial/)",
+            1,
+        )
+    res.puzzle = d.puzzle
+
+    rep = timed("verify", lambda: verify(d.puzzle))
+    if not rep["valid"]:
+        raise StageFailure("verify", "the designed puzzle is invalid: " + rep["reasons"][0], 1)
+
+    bar, cb = _bar("fab", quiet)
+    res.manifest = timed(
+        "fab",
+        lambda: run_fab(
+            d.puzzle,
+            bp.printer,
+            out / "fab",
+            voxel_size_mm=bp.voxel_size_mm,
+            clearance_mm=bp.clearance_mm,
+            progress=cb,
+        ),
+    )
+    bar.close()
+
+    bar, cb = _bar("sim", quiet)
+
+    def run_sim():
+        with replaced_dir(out / "sim") as tmp:
+            report = simulate(d.puzzle, seed=dp.seed, progress=cb, out_dir=tmp)
+        write_json_atomic(out / "sim.json", report)
+        return report
+
+    res.sim = timed("sim", run_sim)
+    bar.close()
+    if not res.sim["steady"]:
+        bad = [f for f in res.sim["forms"] if not f["steady"]]
+        what = "; ".join(f"{f['name']}: {(f.get('failures') or ['not steady'])[0]}" for f in bad)
+        raise StageFailure(
+            "sim",
+            f"not steady ({what}); the puzzle is generalized interlocking but the "
+            "fit may be too loose: see docs/sim.md, or design again with another `seed`",
+            1,
+        )
+
+    bar, cb = _bar("manual", quiet)
+    res.manual = timed(
+        "manual",
+        lambda: write_manual(
+            d.puzzle,
+            out / "manual",
+            fab_dir=out / "fab",
+            sim_report=res.sim,
+            gif=bp.gif,
+            progress=cb,
+        ),
+    )
+    bar.close()
