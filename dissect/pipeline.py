@@ -157,8 +157,8 @@ def _stages(res: BuildResult, out: Path, shown: Path, mesh_a, mesh_b, bp: BuildP
         raise StageFailure(
             "design",
             f"no puzzle ({d.failure}); try more `pieces`, a higher "
-            "`resolution`, another `seed` or a longer `time_limit_s` "
-            f"(partial result in {shown}/partial/)",
+            "`resolution`, another `seed` or a longer `time_limit_s`"
+            + (f" (partial result in {shown}/partial/)" if d.partial is not None else ""),
             1,
         )
     res.puzzle = d.puzzle
