@@ -8,7 +8,9 @@ engraving; self-checks (every solid manifold, the smallest gap between
 pieces in every assembled form >= clearance - 1 um, material removed by
 every label); then all files are written into a staging directory beside
 `out_dir` and moved into place only when everything (slicing included)
-succeeded. Bad input raises InputError before anything is written.
+succeeded, replacing the folder of an earlier run whole (files it does not
+write again, such as plate_3.* when there are two plates now, go with it).
+Bad input raises InputError before anything is written.
 Units: mm, mm^2, mm^3, g, seconds; +z up.
 """
 
@@ -22,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from dissect.core.errors import InputError, RunFailure
-from dissect.core.io import check_output_dir, staged_output, write_bytes_atomic, write_json_atomic
+from dissect.core.io import check_output_dir, replaced_dir, write_bytes_atomic, write_json_atomic
 from dissect.core.progress import warn
 
 from . import faces as facemod
@@ -72,12 +74,21 @@ def _load_puzzle(puzzle):
     raise InputError(f"puzzle must be a Puzzle or a path, got {type(puzzle).__name__}")
 
 
+MAX_STEM = 64  # characters of a form name used in a file name (file systems allow 255 bytes)
+
+
 def assembled_names(form_names: list[str]) -> dict[str, str]:
     """Form name -> `assembled/<name>.3mf`, the name made safe as a file name
-    (and unique: "a b" and "a_b" become a_b and a_b_2)."""
+    (and unique: "a b" and "a_b" become a_b and a_b_2). A name longer than
+    MAX_STEM is cut and ends in 8 hex digits of its hash; the manifest and
+    the 3MF title keep it whole."""
+    import hashlib
+
     out, used = {}, set()
     for name in form_names:
         base = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "form"
+        if len(base) > MAX_STEM:
+            base = base[: MAX_STEM - 9] + "_" + hashlib.sha256(name.encode("utf-8")).hexdigest()[:8]
         stem, k = base, 2
         while stem.lower() in used:
             stem, k = f"{base}_{k}", k + 1
@@ -134,44 +145,51 @@ def _centred_mesh(mesh: SolidMesh, R) -> SolidMesh:
 
 
 def validate(
-    puzzle, printer_name, out_dir, voxel_size_mm, clearance_mm, slicer_config, label_depth_mm
+    puzzle,
+    printer_name,
+    out_dir,
+    voxel_size_mm,
+    clearance_mm,
+    slicer_config,
+    label_depth_mm,
+    labels: bool = True,
 ):
-    """Every input check that needs no geometry; returns (puzzle, printer, s, c, user_ini)."""
+    """Every input check that needs no geometry; returns (puzzle, printer, s, c, user_ini).
+    Messages name the parameter, or where a value not given came from (the
+    puzzle's voxel_size_mm, the printer profile's clearance)."""
+    inputs = [puzzle if isinstance(puzzle, (str, Path)) else None, slicer_config, printer_name]
     puzzle = _load_puzzle(puzzle)
     printer = profiles.load(printer_name)
-    s = (
-        puzzle.voxel_size_mm
-        if voxel_size_mm is None
-        else _check_number(voxel_size_mm, "`voxel_size_mm`")
-    )
+    if voxel_size_mm is None:
+        s, s_what = puzzle.voxel_size_mm, "the puzzle's voxel_size_mm"
+    else:
+        s, s_what = _check_number(voxel_size_mm, "`voxel_size_mm`"), "`voxel_size_mm`"
     if not 0 < s <= MAX_VOXEL_SIZE_MM:
-        raise InputError(f"`voxel_size_mm` must be > 0 and <= {MAX_VOXEL_SIZE_MM:g} mm, got {s:g}")
-    c = (
-        printer.default_clearance_mm
-        if clearance_mm is None
-        else _check_number(clearance_mm, "`clearance_mm`")
-    )
+        raise InputError(f"{s_what} must be > 0 and <= {MAX_VOXEL_SIZE_MM:g} mm, got {s:g}")
+    if clearance_mm is None:
+        c, c_what = printer.default_clearance_mm, f"the default clearance of printer {printer.key}"
+    else:
+        c, c_what = _check_number(clearance_mm, "`clearance_mm`"), "`clearance_mm`"
     if c < 0:
-        raise InputError(f"`clearance_mm` must be >= 0 mm, got {c:g}")
+        raise InputError(f"{c_what} must be >= 0 mm, got {c:g}")
     if c >= s / 2:
-        raise InputError(
-            f"`clearance_mm` {c:g} mm is absurd for {s:g} mm voxels: it must be below "
-            f"half a voxel ({s / 2:g} mm)"
-        )
-    depth = _check_number(label_depth_mm, "`label_depth_mm`")
-    if not 0 < depth < s / 2:
-        raise InputError(
-            f"`label_depth_mm` must be > 0 and below half a voxel ({s / 2:g} mm), got {depth:g}"
-        )
+        raise InputError(f"{c_what} ({c:g} mm) must be below half a voxel: {s_what} is {s:g} mm")
+    if labels:
+        depth = _check_number(label_depth_mm, "`label_depth_mm`")
+        if not 0 < depth < s / 2:
+            raise InputError(
+                f"`label_depth_mm` must be > 0 mm and below half a voxel, got {depth:g} mm "
+                f"({s_what} is {s:g} mm)"
+            )
     user_ini = None
     if slicer_config is not None:
         if not printer.sliceable:
             raise InputError(
-                f"{printer.key} is a {printer.technology} printer: PrusaSlicer G-code "
+                f"{printer.key} is a {printer.technology} printer: a PrusaSlicer configuration "
                 "(`slicer_config`) is for filament printers"
             )
         user_ini = slicer.read_user_ini(slicer_config)
-    check_output_dir(out_dir)
+    check_output_dir(out_dir, inputs=inputs)
     return puzzle, printer, float(s), float(c), user_ini
 
 
@@ -278,7 +296,14 @@ def run_fab(
     proceeds (total can grow once the plates are known). Raises InputError
     for bad input (nothing written) and RunFailure if slicing fails."""
     puzzle, printer, s, c, user_ini = validate(
-        puzzle, printer_name, out_dir, voxel_size_mm, clearance_mm, slicer_config, label_depth_mm
+        puzzle,
+        printer_name,
+        out_dir,
+        voxel_size_mm,
+        clearance_mm,
+        slicer_config,
+        label_depth_mm,
+        labels,
     )
     h = c / 2
     if s - c < printer.min_wall_mm:
@@ -347,8 +372,7 @@ def run_fab(
 
     form_files = assembled_names([f.name for f in puzzle.forms])
     plate_list = []
-    earlier = fab_manifest.listed_files(Path(out_dir) / "manifest.json")
-    with staged_output(out_dir) as tmp:
+    with replaced_dir(out_dir) as tmp:
         for j in jobs:
             write_bytes_atomic(
                 tmp / "pieces" / f"{names[j.id]}.stl",
@@ -403,8 +427,4 @@ def run_fab(
         )
         write_json_atomic(tmp / "manifest.json", manifest)
         step("outputs written")
-    # files an earlier run listed that this one did not write (plate_3.* when
-    # there are two plates now) would contradict the manifest
-    for rel in sorted(earlier - fab_manifest.listed_files(Path(out_dir) / "manifest.json")):
-        (Path(out_dir) / rel).unlink(missing_ok=True)
     return manifest

@@ -1,34 +1,33 @@
 """write_manual: puzzle (+ fab manifest, + sim report) -> DIR/manual.pdf,
 DIR/manual.html, DIR/images/*.png, DIR/manual.json [, DIR/reconfigure.gif].
 
-Everything is staged in a temporary directory and moved into DIR only when
-the whole manual is written (dissect.io.staged_output), so a failure leaves
-DIR as it was. `manual.json` indexes the pages and, per step, the camera, the
-arrow (image pixels and voxel coordinates) and the view scores.
+The whole folder is built beside DIR and swapped in for it only when the
+manual is complete (dissect.core.io.replaced_dir), so a failure leaves DIR
+as it was and a success leaves nothing of an earlier manual. `manual.json`
+indexes the pages and, per step, the camera, the arrow (image pixels and
+voxel coordinates) and the view scores.
 """
 
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 
 from dissect.core import jsonfmt
 from dissect.core.errors import InputError
-from dissect.core.io import check_output_dir, staged_output
+from dissect.core.io import check_output_dir, replaced_dir
 
 from . import compose as C
 from .html import write_html
 from .inputs import read_fab, read_sim
-from .pdf import write_pdf
+from .pdf import missing_glyphs, write_pdf
 from .plan import plan
 from .scene import common_scale, render_form, render_piece, shoot_move, view_name
 
 STEP_ASPECT = 0.76
 COVER_ASPECT = 0.8
 PART_ASPECT = 0.7
-_OWN_IMAGE = re.compile(r"^(form-\d+|part-\d+|step-\d+-\d+)\.png$")
 
 
 def _cross_check(puzzle, fab, sim) -> list[str]:
@@ -69,11 +68,13 @@ def write_manual(
     from dissect.core.puzzle import Puzzle, load
     from dissect.core.verify import verify
 
+    inputs = [sim_report if not isinstance(sim_report, dict) else None, fab_dir]
     if not isinstance(puzzle, Puzzle):
+        inputs.append(puzzle)
         puzzle = load(puzzle)
     if not (300 <= int(image_width) <= 4000):
         raise InputError(f"image width {image_width} px is outside 300..4000")
-    out_dir = check_output_dir(out_dir)
+    out_dir = check_output_dir(out_dir, inputs=inputs)
     fab = read_fab(fab_dir) if fab_dir is not None else None
     sim = read_sim(sim_report) if sim_report is not None else None
     sections = plan(puzzle)
@@ -101,7 +102,7 @@ def write_manual(
     w = int(image_width)
     step_size = (w, int(round(w * STEP_ASPECT)))
     written: list[str] = []
-    with staged_output(out_dir) as tmp:
+    with replaced_dir(out_dir) as tmp:
         (tmp / "images").mkdir()
 
         def save(img, name: str) -> str:
@@ -219,6 +220,13 @@ def write_manual(
             sim,
             warnings,
         )
+        missing = missing_glyphs(doc)
+        if missing:
+            warnings.append(
+                f"the PDF font (DejaVu Sans: Latin, Greek, Cyrillic) has no glyph for "
+                f"{' '.join(missing[:12])}{' …' if len(missing) > 12 else ''}; the PDF leaves "
+                "them out, manual.html shows them"
+            )
         pages = write_pdf(doc, tmp)
         tick("manual.pdf")
         write_html(doc, tmp)
@@ -239,15 +247,6 @@ def write_manual(
         }
         (tmp / "manual.json").write_text(jsonfmt.dumps(index), encoding="utf-8")
         tick("manual.json")
-
-    # Pictures (and an animation) of an earlier manual in the same DIR that
-    # this one did not replace would contradict it: remove them.
-    keep = set(written)
-    for f in (out_dir / "images").glob("*.png"):
-        if _OWN_IMAGE.match(f.name) and f.name not in keep:
-            f.unlink()
-    if gif_name is None and (out_dir / "reconfigure.gif").is_file():
-        (out_dir / "reconfigure.gif").unlink()
 
     def full(rel):
         return None if rel is None else str(out_dir / rel)

@@ -11,10 +11,18 @@ DESCRIPTION = (
 
 
 def configure(p):
+    from . import options as opt
     from .cmd_design import add_solver_options
 
-    p.add_argument("mesh_a", metavar="MESH_A", help="first model (OBJ, STL, PLY, OFF, GLB)")
-    p.add_argument("mesh_b", metavar="MESH_B", help="second model")
+    p.add_argument(
+        "mesh_a",
+        metavar="MESH_A",
+        type=opt.nonempty("mesh file name"),
+        help="first model (OBJ, STL, PLY, OFF, GLB)",
+    )
+    p.add_argument(
+        "mesh_b", metavar="MESH_B", type=opt.nonempty("mesh file name"), help="second model"
+    )
     add_solver_options(p)
     p.add_argument(
         "--printer", required=True, metavar="NAME", help="printer profile (see `dissect printers`)"
@@ -22,7 +30,7 @@ def configure(p):
     p.add_argument(
         "--clearance",
         dest="clearance_mm",
-        type=float,
+        type=opt.millimetres,
         default=None,
         metavar="MM",
         help="gap between mating faces in mm (default: the printer profile's)",
@@ -30,22 +38,26 @@ def configure(p):
     p.add_argument(
         "--gif", action="store_true", help="also animate the reconfiguration in the manual"
     )
-    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        type=opt.nonempty("output folder name"),
+        metavar="DIR",
+        help="output directory",
+    )
 
 
 def run(args) -> int:
     import sys
 
-    from dissect.core.errors import InputError
     from dissect.core.io import check_output_dir
     from dissect.pipeline import BuildParams, StageFailure, build
 
     from . import speak_flags
     from .cmd_design import params_from_args
 
-    if not (args.voxel_size_mm > 0):
-        raise InputError(f"--voxel-size {args.voxel_size_mm}: must be positive")
-    out = check_output_dir(args.output)
+    out = check_output_dir(args.output, inputs=[args.mesh_a, args.mesh_b, args.printer])
     params = BuildParams(
         design=params_from_args(args),
         printer=args.printer,

@@ -13,10 +13,12 @@ DESCRIPTION = (
 
 def add_solver_options(p, pieces_required=True):
     """Options shared by `design` and `build`."""
+    from dissect.cli import options as opt
+
     p.add_argument(
         "--pieces",
         "-m",
-        type=int,
+        type=opt.pieces,
         required=pieces_required,
         metavar="M",
         help="number of pieces (>= 2)",
@@ -24,22 +26,26 @@ def add_solver_options(p, pieces_required=True):
     p.add_argument(
         "--resolution",
         "-r",
-        type=int,
+        type=opt.resolution,
         default=16,
         metavar="N",
         help="voxels along the longest side of the larger model (4..64)",
     )
     p.add_argument(
-        "--up-a", default="z", metavar="AXIS", help="up axis of MESH_A (x, y, z, -x, -y, -z)"
+        "--up-a",
+        type=opt.axis,
+        default="z",
+        metavar="AXIS",
+        help="up axis of MESH_A (x, y, z, -x, -y, -z)",
     )
-    p.add_argument("--up-b", default="z", metavar="AXIS", help="up axis of MESH_B")
+    p.add_argument("--up-b", type=opt.axis, default="z", metavar="AXIS", help="up axis of MESH_B")
     p.add_argument(
-        "--seed", type=int, default=0, help="random seed; the same seed gives the same puzzle"
+        "--seed", type=opt.seed, default=0, help="random seed; the same seed gives the same puzzle"
     )
     p.add_argument(
         "--time-limit",
         dest="time_limit_s",
-        type=float,
+        type=opt.seconds,
         default=600.0,
         metavar="SEC",
         help="seconds for the search before giving up (exit 1)",
@@ -47,10 +53,10 @@ def add_solver_options(p, pieces_required=True):
     p.add_argument(
         "--voxel-size",
         dest="voxel_size_mm",
-        type=float,
+        type=opt.voxel_size,
         default=8.0,
         metavar="MM",
-        help="voxel edge in mm written to puzzle.json (fab's default size)",
+        help="voxel edge in mm written to puzzle.json (fab's default size; at most 1000)",
     )
     p.add_argument(
         "--method",
@@ -63,10 +69,24 @@ def add_solver_options(p, pieces_required=True):
 
 
 def configure(p):
-    p.add_argument("mesh_a", metavar="MESH_A", help="first model (OBJ, STL, PLY, OFF, GLB)")
-    p.add_argument("mesh_b", metavar="MESH_B", help="second model")
+    from dissect.cli.options import nonempty
+
+    p.add_argument(
+        "mesh_a",
+        metavar="MESH_A",
+        type=nonempty("mesh file name"),
+        help="first model (OBJ, STL, PLY, OFF, GLB)",
+    )
+    p.add_argument("mesh_b", metavar="MESH_B", type=nonempty("mesh file name"), help="second model")
     add_solver_options(p)
-    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        type=nonempty("output folder name"),
+        metavar="DIR",
+        help="output directory",
+    )
 
 
 def params_from_args(args):
@@ -78,15 +98,11 @@ def params_from_args(args):
 
 
 def run(args) -> int:
-    from dissect.core.errors import InputError, RunFailure
+    from dissect.core.errors import RunFailure
     from dissect.core.io import check_output_dir
     from dissect.solver.design.run import run_design
 
-    if args.time_limit_s <= 0:
-        raise InputError(f"--time-limit {args.time_limit_s}: must be positive")
-    if not (args.voxel_size_mm > 0):
-        raise InputError(f"--voxel-size {args.voxel_size_mm}: must be positive")
-    out = check_output_dir(args.output)
+    out = check_output_dir(args.output, inputs=[args.mesh_a, args.mesh_b])
     res = run_design(
         args.mesh_a,
         args.mesh_b,

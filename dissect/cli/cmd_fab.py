@@ -7,14 +7,20 @@ DESCRIPTION = (
     "mating faces, the piece id engraved on a hidden face, a print orientation that needs the "
     "least support, pieces packed onto build plates, and G-code per plate when prusa-slicer is "
     "on PATH. Writes DIR/pieces/piece_NN.stl, DIR/assembled/<form>.3mf, DIR/plate_K.3mf, "
-    "DIR/plate_K.gcode and DIR/manifest.json (docs/fab.md). Exit 2 on bad input, with nothing "
-    "written."
+    "DIR/plate_K.gcode and DIR/manifest.json (docs/fab.md). Exit 2 on bad input (a puzzle that "
+    "`dissect verify` rejects, unless --no-verify), with nothing written."
 )
 
 
 def configure(p):
+    from . import options as opt
+    from .puzzle_input import add_no_verify
+
     p.add_argument(
-        "puzzle", metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)"
+        "puzzle",
+        type=opt.nonempty("puzzle file name"),
+        metavar="PUZZLE.json",
+        help="puzzle file (or a directory holding puzzle.json)",
     )
     p.add_argument(
         "--printer",
@@ -28,7 +34,7 @@ def configure(p):
     p.add_argument(
         "--voxel-size",
         dest="voxel_size_mm",
-        type=float,
+        type=opt.voxel_size,
         default=None,
         metavar="MM",
         help=("voxel edge in mm (default: the puzzle's voxel_size_mm)"),
@@ -36,7 +42,7 @@ def configure(p):
     p.add_argument(
         "--clearance",
         dest="clearance_mm",
-        type=float,
+        type=opt.millimetres,
         default=None,
         metavar="MM",
         help=(
@@ -49,7 +55,7 @@ def configure(p):
     p.add_argument(
         "--label-depth",
         dest="label_depth_mm",
-        type=float,
+        type=opt.positive,
         default=0.6,
         metavar="MM",
         help="engraving depth of the piece ids in mm",
@@ -70,15 +76,20 @@ def configure(p):
         "-o",
         "--output",
         required=True,
+        type=opt.nonempty("output folder name"),
         metavar="DIR",
-        help=("output directory (required); files of an earlier run there are replaced"),
+        help=("output directory (required); the folder of an earlier run there is replaced whole"),
     )
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    add_no_verify(p)
 
 
 def run(args) -> int:
+    from dissect.core.io import check_output_dir
     from dissect.core.progress import Progress
     from dissect.fab.pipeline import run_fab
+
+    from .puzzle_input import load_checked
 
     prog = Progress("fab", quiet=args.quiet)
 
@@ -86,8 +97,10 @@ def run(args) -> int:
         prog.total = total
         prog.update(done, note)
 
+    check_output_dir(args.output, inputs=[args.puzzle, args.printer, args.slicer_config])
+    puzzle = load_checked(args.puzzle, verify=not args.no_verify)
     manifest = run_fab(
-        args.puzzle,
+        puzzle,
         args.printer,
         args.output,
         voxel_size_mm=args.voxel_size_mm,

@@ -9,13 +9,18 @@ DESCRIPTION = (
 
 
 def configure(p):
+    from dissect.cli import options as opt
+
     p.add_argument(
-        "puzzle", metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)"
+        "puzzle",
+        type=opt.nonempty("puzzle file name"),
+        metavar="PUZZLE.json",
+        help="puzzle file (or a directory holding puzzle.json)",
     )
     p.add_argument("--json", action="store_true", help="print the full report as JSON on stdout")
     p.add_argument(
         "--max-reasons",
-        type=int,
+        type=opt.count,
         default=10,
         metavar="N",
         help="how many reasons to print for an invalid puzzle",

@@ -6,7 +6,7 @@ DESCRIPTION = (
     "Voxelize meshes (OBJ, STL, PLY, OFF, GLB) into solid voxel models. A voxel belongs to the "
     "model when its centre is inside the mesh (generalized winding number > 0.5). With two meshes "
     "both are scaled to the same volume and voxelized at one pitch so the larger grid has about "
-    "--resolution voxels along its longest side; their voxel counts are matched within 5%%. "
+    "--resolution voxels along its longest side; their voxel counts are matched within 5%. "
     "Writes DIR/voxelization.json, DIR/<form>.npz (occupancy, noticeability) and DIR/<form>.png."
 )
 
@@ -16,11 +16,19 @@ FLAGS = {"up_a": "--up", "up_b": "--up"}
 
 
 def configure(p):
-    p.add_argument("meshes", nargs="+", metavar="MESH", help="one or two mesh files")
+    from . import options as opt
+
+    p.add_argument(
+        "meshes",
+        nargs="+",
+        type=opt.nonempty("mesh file name"),
+        metavar="MESH",
+        help="one or two mesh files",
+    )
     p.add_argument(
         "--resolution",
         "-r",
-        type=int,
+        type=opt.resolution,
         default=16,
         metavar="N",
         help="voxels along the longest side of the larger grid (4..64)",
@@ -28,6 +36,7 @@ def configure(p):
     p.add_argument(
         "--up",
         action="append",
+        type=opt.axis,
         metavar="AXIS",
         default=None,
         help="the mesh axis that points up (x, y, z, -x, -y, -z); it becomes +z. "
@@ -38,7 +47,14 @@ def configure(p):
         action="store_true",
         help='print {"pitch", "forms": [{"name", "dims", "voxels", "boundary_voxels"}]}',
     )
-    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        type=opt.nonempty("output folder name"),
+        metavar="DIR",
+        help="output directory",
+    )
 
 
 def run(args) -> int:
@@ -48,7 +64,7 @@ def run(args) -> int:
     import numpy as np
 
     from dissect.core.errors import InputError
-    from dissect.core.io import check_output_dir, staged_output, write_json_atomic
+    from dissect.core.io import check_output_dir, replaced_dir, write_json_atomic
     from dissect.core.progress import warn
     from dissect.render.draw import render_occupancy
     from dissect.solver.voxelize import form_names, voxelize_one, voxelize_pair
@@ -60,7 +76,7 @@ def run(args) -> int:
         ups = ups * len(args.meshes)
     if len(ups) != len(args.meshes):
         raise InputError(f"--up given {len(ups)} times for {len(args.meshes)} meshes")
-    out = check_output_dir(args.output)
+    out = check_output_dir(args.output, inputs=args.meshes)
     if len(args.meshes) == 1:
         models = [voxelize_one(args.meshes[0], args.resolution, ups[0])]
         params = {"resolution": args.resolution, "pitch": models[0].pitch}
@@ -78,7 +94,7 @@ def run(args) -> int:
         for w in m.mesh.warnings:
             warn(w)
     summary = {"pitch": float(params["pitch"]), "forms": []}
-    with staged_output(out) as tmp:
+    with replaced_dir(out) as tmp:
         for m in models:
             np.savez_compressed(
                 tmp / f"{m.name}.npz",

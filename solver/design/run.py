@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from dissect.core.errors import InputError
 from dissect.core.io import write_json_atomic
 from dissect.core.progress import Progress, warn
 from dissect.render.preview import form_image
@@ -30,6 +33,7 @@ def run_design(
 ) -> DesignResult:
     """Voxelize, design and write DIR/puzzle.json, report.json and previews
     (or DIR/partial/ on failure). Raises InputError for bad input."""
+    check_values(voxel_size_mm=voxel_size_mm, time_limit_s=params.time_limit_s)
     a, b, vparams = voxelize_pair(
         mesh_a, mesh_b, resolution, up_a=up_a, up_b=up_b, names=tuple(form_names(mesh_a, mesh_b))
     )
@@ -77,6 +81,14 @@ def run_design(
         else lambda part: _write_partial(res.partial, (a, b), part, params.pieces),
     )
     return res
+
+
+def check_values(**values) -> None:
+    """Positive finite numbers (a puzzle.json with voxel_size_mm null, or a
+    search that never ends, would come of anything else)."""
+    for name, v in values.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise InputError(f"`{name}` must be a positive finite number, got {v!r}")
 
 
 def _write_partial(state, models, part, m: int) -> None:
