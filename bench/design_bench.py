@@ -222,16 +222,19 @@ def main():
             sys.exit(f"needs the test meshes in {MESHES}")
         names = [n for n in a.pairs.split(",") if n]
         jobs = [(n, s) for n in names for s in range(a.seeds)]
+        rows = []
         with ProcessPoolExecutor(a.jobs) as ex:
-            rows = list(
-                ex.map(
-                    run_one,
-                    [j[0] for j in jobs],
-                    [j[1] for j in jobs],
-                    [a.time_limit] * len(jobs),
-                    [a.method] * len(jobs),
-                )
-            )
+            for row in ex.map(
+                run_one,
+                [j[0] for j in jobs],
+                [j[1] for j in jobs],
+                [a.time_limit] * len(jobs),
+                [a.method] * len(jobs),
+            ):
+                rows.append(row)
+                print(f"{row['pair']} seed {row['seed']}: valid {row['valid']}", flush=True)
+                if a.json:  # rows so far, so a long run can be tabled before it ends
+                    Path(a.json).write_text(json.dumps(rows, indent=1))
     text = table(rows, a.seeds, a.time_limit)
     times = time_table(rows)
     print(text + "\n\n" + times)
