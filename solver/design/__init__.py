@@ -1,5 +1,7 @@
-"""The two-shape designer of Tang et al. 2019 (sections 4-5), one module per section of the paper.
+"""The two-shape designer: the planned design (default) and the paper's construction (sections 4-5).
 
+  plan         (ours) common chunks of both shapes, a seed pair per piece
+  planned      (ours) the whole puzzle as one SAT formula, then improvement steps
   params       the parameters of each step (frozen dataclasses; `Params.default()` is `dissect design`)
   metrics      5.1 compatibility, compactness, accessibility, noticeability
   coseeding    5.2 seed pairs, extraction directions, piece transform
