@@ -197,7 +197,13 @@ def _stages(res: BuildResult, out: Path, shown: Path, mesh_a, mesh_b, bp: BuildP
         raise StageFailure(
             "sim",
             f"not steady ({what}); the puzzle is generalized interlocking but the "
-            "fit may be too loose: see docs/sim.md, or design again with another `seed`",
+            "fit may be too loose: see docs/sim.md, or design again with another `seed`"
+            + (
+                " or with `method` paper (the planned design's puzzles are often not steady "
+                "yet: docs/solver.md)"
+                if bp.design.method == "plan"
+                else ""
+            ),
             1,
         )
 
