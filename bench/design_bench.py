@@ -124,10 +124,12 @@ def run_one(report, name: str, seed: int, time_limit: float, method: str = "plan
 
 
 def run_all(
-    jobs, time_limit: float, workers: int, cluster=None, method: str = "plan"
+    jobs, time_limit: float, workers: int, cluster=None, method: str = "plan", json_path=None
 ) -> list[dict]:
     """Every (pair, seed) on the workers of dissect.core.workers (the pool of the
-    seed portfolio: local processes, or Ray tasks with --cluster)."""
+    seed portfolio: local processes, or Ray tasks with --cluster). Each row is
+    printed as it comes and, with json_path, the rows so far are written there
+    (so a long run can be tabled before it ends)."""
     sys.path.insert(0, str(ROOT))
     from dissect.core.workers import open_pool
 
@@ -139,6 +141,12 @@ def run_all(
             for kind, key, value in pool.events(1.0):
                 if kind == "done":
                     rows[key] = value
+                    print(
+                        f"{value['pair']} seed {value['seed']}: valid {value['valid']}", flush=True
+                    )
+                    if json_path:
+                        done = [rows[j] for j in jobs if j in rows]
+                        Path(json_path).write_text(json.dumps(done, indent=1))
                 elif kind in ("lost", "error"):
                     print(f"{key}: {kind}: {value}", file=sys.stderr)
     return [rows[j] for j in jobs if j in rows]
@@ -245,7 +253,7 @@ def main():
             sys.exit(f"needs the test meshes in {MESHES}")
         names = [n for n in a.pairs.split(",") if n]
         jobs = [(n, s) for n in names for s in range(a.seeds)]
-        rows = run_all(jobs, a.time_limit, a.jobs, a.cluster, a.method)
+        rows = run_all(jobs, a.time_limit, a.jobs, a.cluster, a.method, json_path=a.json)
     text = table(rows, a.seeds, a.time_limit)
     times = time_table(rows)
     print(text + "\n\n" + times)

@@ -32,8 +32,8 @@ import csv
 import io
 import itertools
 import json
+import math
 import re
-import shutil
 import tarfile
 import tempfile
 import time
@@ -59,6 +59,17 @@ OPTIONS = {  # option: (type, default); None as default: required (or the build'
     "drops": (int, 8),
 }
 REQUIRED = ("mesh_a", "mesh_b", "pieces", "printer")
+AXES = ("x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z")
+# what `dissect build` accepts for each (its options' checks): lo, hi, lo open
+RANGES = {
+    "pieces": (2, None, False),
+    "resolution": (4, 64, False),
+    "seed": (0, 2**63 - 1, False),
+    "time_limit": (0, None, True),
+    "voxel_size": (0, 1000, True),
+    "clearance": (0, None, False),
+    "drops": (0, None, False),
+}
 EXPAND = ("pieces", "seed", "resolution")
 RECORD = "job.json"
 # a library parameter named in an error -> the TOML key that sets it
@@ -122,6 +133,25 @@ def load_jobs(path) -> list[dict]:
             for key, value in list(job.items()):
                 if value is not None:
                     job[key] = _typed(key, value, where)
+            for key, (lo, hi, lo_open) in RANGES.items():
+                v = job[key]
+                if v is None:
+                    continue
+                if (
+                    not math.isfinite(v)
+                    or v < lo
+                    or (lo_open and v == lo)
+                    or (hi is not None and v > hi)
+                ):
+                    want = f"{'>' if lo_open else '>='} {lo}" + (
+                        f" and <= {hi}" if hi is not None else ""
+                    )
+                    raise InputError(f"{where}: {key} = {v!r} should be {want}")
+            for key in ("up_a", "up_b"):
+                if str(job[key]).strip().lower() not in AXES:
+                    raise InputError(
+                        f"{where}: {key} = {job[key]!r}: use one of x, y, z, -x, -y, -z"
+                    )
             if job["method"] not in get_args(Method):
                 raise InputError(
                     f"{where}: method = {job['method']!r}: use one of "
@@ -255,13 +285,35 @@ def run_job(report, job: dict, out_dir: str, voxelized=None, pack: bool = False)
 
 
 def _unpack(data: bytes, dest: Path) -> None:
-    tmp = dest.with_name(f".{dest.name}.unpack")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    with tarfile.open(fileobj=io.BytesIO(data), mode="r:gz") as tar:
-        tar.extractall(tmp, filter="data")
-    shutil.rmtree(dest, ignore_errors=True)
-    tmp.rename(dest)
+    """A job's folder sent back packed replaces DIR/<job> whole."""
+    from dissect.core.io import replaced_dir
+
+    with replaced_dir(dest) as tmp:
+        with tarfile.open(fileobj=io.BytesIO(data), mode="r:gz") as tar:
+            tar.extractall(tmp, filter="data")
+
+
+def check_batch_dir(out, jobs: list[dict], inputs=()) -> Path:
+    """Validate the batch folder before any work (InputError): DIR itself is
+    written into, not replaced (a batch resumes there), so it must be a new or
+    empty folder or an earlier batch's (summary.csv or a job's folder); each
+    job's folder DIR/<job> is replaced whole, so it gets the checks of a
+    build's output folder (it must not hold an input: a mesh, the jobs file)."""
+    from dissect.core.io import check_output_dir
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"output {out} exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()):
+        ours = (out / "summary.csv").is_file() or any((out / j["name"]).is_dir() for j in jobs)
+        if not ours:
+            raise InputError(
+                f"output folder {out} holds files that are not an earlier batch's; "
+                "choose a new or empty folder"
+            )
+    for job in jobs:
+        check_output_dir(out / job["name"], inputs=[job["mesh_a"], job["mesh_b"], *inputs])
+    return out
 
 
 def finished(out: Path, job: dict) -> dict | None:

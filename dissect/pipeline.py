@@ -2,11 +2,14 @@
 and documented puzzle, in one directory.
 
 Stages run in order - design, verify, fab, sim, manual - and the run stops at
-the first one that fails, with one line naming the stage and what to change;
-the outputs of the stages before it stay. Every stage writes atomically, so
-Ctrl-C never leaves a half-written file. When the design replaces the
-puzzle.json of an earlier build in the same directory, that build's fab/,
-sim/, sim.json and manual/ are removed first: they belong to the old puzzle.
+the first one that fails, with one line naming the stage and what to change.
+The whole build is written into a folder beside DIR and swapped in for DIR
+at the end (dissect.core.io.replaced_dir): DIR holds the earlier build or
+this one, never a mix. When a stage after the design fails, the stages
+before it are swapped in (this run's puzzle with no fab/sim/manual of an
+earlier one); when the design finds no puzzle, DIR keeps the earlier build
+and only DIR/partial/ is replaced; Ctrl-C or an unexpected error leaves DIR
+as it was.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dissect.core.errors import DissectError
+from dissect.core.errors import DissectError, InputError
 from dissect.core.progress import Progress
 from dissect.solver.design.params import Params
 from dissect.solver.design.portfolio import PortfolioParams
@@ -79,19 +82,6 @@ def _bar(stage: str, quiet: bool, watch=None) -> tuple[Progress, callable]:
     return bar, cb
 
 
-DOWNSTREAM = ("fab", "sim", "sim.json", "manual")  # what the stages after design write into DIR
-
-
-def _drop_downstream(out: Path) -> None:
-    """Remove the fab/sim/manual outputs of an earlier build in `out` once a
-    new design has replaced its puzzle.json: they describe another puzzle,
-    and a later stage that fails must not leave them beside the new one."""
-    from dissect.core.io import remove_path
-
-    for name in DOWNSTREAM:
-        remove_path(out / name)
-
-
 def build(
     mesh_a,
     mesh_b,
@@ -103,22 +93,68 @@ def build(
     watch=None,
 ) -> BuildResult:
     """Run the five stages on two meshes into `out_dir`; raises StageFailure
-    naming the first stage that failed (its outputs, and the earlier ones', stay;
-    its `result` is the BuildResult so far). voxelized: the meshes' voxel models
-    when the caller has them (dissect.batch on a cluster); watch(stage, done,
-    total, note): the progress of each stage (dissect.batch)."""
-    from dissect.core.io import staged_output, write_json_atomic
+    naming the first stage that failed (the outputs of the stages before it
+    replace `out_dir`, see the module doc; its `result` is the BuildResult so
+    far). voxelized: the meshes' voxel models when the caller has them
+    (dissect.batch on a cluster); watch(stage, done, total, note): the progress
+    of each stage (dissect.batch)."""
+    import os
+
+    from dissect.core.io import replaced_dir
+    from dissect.fab.profiles import load as load_printer
+
+    out = Path(out_dir)
+    bp = params
+    prof = load_printer(bp.printer)  # an unknown printer fails now, not after the design
+    c = prof.default_clearance_mm if bp.clearance_mm is None else bp.clearance_mm
+    if not 0 <= c < bp.voxel_size_mm / 2:  # fab's rule, checked before the design runs
+        what = (
+            f"`clearance_mm` ({c:g} mm)"
+            if bp.clearance_mm is not None
+            else f"the clearance ({c:g} mm, the default of printer {prof.key})"
+        )
+        raise InputError(
+            f"{what} must be below half a voxel: `voxel_size_mm` is {bp.voxel_size_mm:g} mm"
+        )
+    res = BuildResult()
+    failure = None
+    with replaced_dir(out) as tmp:
+        try:
+            _stages(res, tmp, out, mesh_a, mesh_b, bp, quiet, voxelized, watch)
+        except StageFailure as exc:
+            if res.puzzle is None:
+                # no new puzzle: the earlier build stays whole, only its partial/ is replaced
+                if (tmp / "partial").is_dir():
+                    with replaced_dir(out / "partial") as part:
+                        os.rmdir(part)
+                        os.rename(tmp / "partial", part)
+                raise
+            failure = exc  # keep what the stages before the failing one wrote
+    if failure is not None:
+        raise failure
+    return res
+
+
+def _stages(
+    res: BuildResult,
+    out: Path,
+    shown: Path,
+    mesh_a,
+    mesh_b,
+    bp: BuildParams,
+    quiet,
+    voxelized,
+    watch,
+):
+    """Run the stages into the folder `out` (named `shown` in messages)."""
+    from dissect.core.io import replaced_dir, write_json_atomic
     from dissect.core.verify import verify
     from dissect.fab.pipeline import run_fab
-    from dissect.fab.profiles import load as load_printer
     from dissect.manual import write_manual
     from dissect.sim.runner import simulate
     from dissect.solver.design.run import run_design
 
-    out = Path(out_dir)
-    bp, dp = params, params.design
-    load_printer(bp.printer)  # an unknown printer fails now, not after the design
-    res = BuildResult()
+    dp = bp.design
 
     def timed(stage, fn):
         t = time.perf_counter()
@@ -131,7 +167,6 @@ def build(
         res.seconds[stage] = time.perf_counter() - t
         return value
 
-    before = (out / "puzzle.json").read_bytes() if (out / "puzzle.json").is_file() else None
     bar, cb = _bar("design", quiet, watch)
     many = bp.portfolio.many  # a portfolio shows one line per seed
     d = timed(
@@ -158,13 +193,11 @@ def build(
             "design",
             f"no puzzle ({d.failure}); try more `pieces`, a higher "
             "`resolution`, another `seed` or a longer `time_limit_s`"
-            + (f" (partial result in {out}/partial/)" if d.partial is not None else ""),
+            + (f" (partial result in {shown}/partial/)" if d.partial is not None else ""),
             1,
             res,
         )
     res.puzzle = d.puzzle
-    if before is not None and (out / "puzzle.json").read_bytes() != before:
-        _drop_downstream(out)
 
     rep = timed("verify", lambda: verify(d.puzzle))
     if not rep["valid"]:
@@ -187,7 +220,7 @@ def build(
     bar, cb = _bar("sim", quiet, watch)
 
     def run_sim():
-        with staged_output(out / "sim") as tmp:
+        with replaced_dir(out / "sim") as tmp:
             # the seed that made the puzzle (the winner of a portfolio)
             report = simulate(
                 d.puzzle,
@@ -207,7 +240,13 @@ def build(
         raise StageFailure(
             "sim",
             f"not steady ({what}); the puzzle is generalized interlocking but the "
-            "fit may be too loose: see docs/sim.md, or design again with another `seed`",
+            "fit may be too loose: see docs/sim.md, or design again with another `seed`"
+            + (
+                " or with `method` paper (the planned design's puzzles are often not steady "
+                "yet: docs/solver.md)"
+                if bp.design.method == "plan"
+                else ""
+            ),
             1,
             res,
         )
@@ -225,4 +264,3 @@ def build(
         ),
     )
     bar.close()
-    return res

@@ -96,10 +96,10 @@ def test_same_seed_same_bytes(cli, tmp_path, meshes):
 @pytest.mark.parametrize(
     "args,needle",
     [
-        (["--pieces", "1"], "at least 2"),
+        (["--pieces", "1"], "argument --pieces/-m: must be a whole number >= 2"),
         (["--pieces", "400", "-r", "6"], "too many"),
         (["--pieces", "4", "-r", "3"], "outside 4..64"),
-        (["--pieces", "4", "--time-limit", "-1"], "positive"),
+        (["--pieces", "4", "--time-limit", "-1"], "argument --time-limit: must be > 0"),
     ],
 )
 def test_impossible_requests_exit_2(cli, tmp_path, meshes, args, needle):

@@ -139,14 +139,36 @@ def test_batch_rejects_a_per_job_jobs_option(tmp_path):
     assert r.returncode == 2 and "'jobs'" in r.stderr and "--jobs" in r.stderr
 
 
-def test_batch_rejects_an_unknown_method(tmp_path):
+@pytest.mark.parametrize(
+    "line, said",
+    [
+        ('method = "fast"', "plan, paper"),
+        ("seed = -1", "seed = -1 should be >= 0"),
+        ("resolution = 99", "resolution = 99 should be >= 4 and <= 64"),
+        ('up_a = "w"', "up_a = 'w'"),
+    ],
+)
+def test_batch_refuses_bad_values_before_any_work(tmp_path, line, said):
     jobs = tmp_path / "jobs.toml"
     jobs.write_text(
         '[[job]]\nmesh_a = "a.stl"\nmesh_b = "b.stl"\npieces = 4\nprinter = "prusa-mk4"\n'
-        'method = "fast"\n'
+        + line
+        + "\n"
     )
     r = run_cli("batch", jobs, "-o", tmp_path / "out")
-    assert r.returncode == 2 and "method" in r.stderr and "plan, paper" in r.stderr
+    assert r.returncode == 2 and said in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_batch_refuses_a_folder_of_other_files(tmp_path):
+    jobs = tmp_path / "jobs.toml"
+    jobs.write_text(
+        '[[job]]\nmesh_a = "a.stl"\nmesh_b = "b.stl"\npieces = 4\nprinter = "prusa-mk4"\n'
+    )
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "notes.txt").write_text("mine")
+    r = run_cli("batch", jobs, "-o", tmp_path / "out")
+    assert r.returncode == 2 and "not an earlier batch" in r.stderr, r.stderr
 
 
 # ------------------------------------------------------------------ Ray

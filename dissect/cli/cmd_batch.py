@@ -41,11 +41,10 @@ def configure(p):
 
 
 def run(args) -> int:
-    from dissect.batch import load_jobs, run_batch, summary_table
-    from dissect.core.io import check_output_dir
+    from dissect.batch import check_batch_dir, load_jobs, run_batch, summary_table
 
     jobs = load_jobs(args.jobs_file)
-    out = check_output_dir(args.output)
+    out = check_batch_dir(args.output, jobs, inputs=[args.jobs_file])
     records, counts = run_batch(
         jobs, out, workers=args.workers, cluster=args.cluster, quiet=args.quiet
     )

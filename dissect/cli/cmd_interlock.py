@@ -16,9 +16,21 @@ DESCRIPTION = (
 
 
 def configure(p):
-    p.add_argument("shape", metavar="SHAPE", help="mesh file, or cube:N / box:AxBxC (voxels)")
+    from . import options as opt
+
     p.add_argument(
-        "--pieces", "-m", type=int, required=True, metavar="M", help="number of pieces (>= 2)"
+        "shape",
+        metavar="SHAPE",
+        type=opt.nonempty("shape"),
+        help="mesh file, or cube:N / box:AxBxC (voxels)",
+    )
+    p.add_argument(
+        "--pieces",
+        "-m",
+        type=opt.pieces,
+        required=True,
+        metavar="M",
+        help="number of pieces (>= 2)",
     )
     p.add_argument(
         "--equal",
@@ -40,14 +52,14 @@ def configure(p):
     )
     p.add_argument(
         "--seed",
-        type=int,
+        type=opt.seed,
         default=0,
         help="random seed (default 0); the same seed gives the same puzzle",
     )
     p.add_argument(
         "--time-limit",
         dest="time_limit_s",
-        type=float,
+        type=opt.seconds,
         default=600.0,
         metavar="SEC",
         help="seconds for the search before giving up (exit 1)",
@@ -55,13 +67,14 @@ def configure(p):
     p.add_argument(
         "--resolution",
         "-r",
-        type=int,
+        type=opt.resolution,
         default=16,
         metavar="N",
         help="mesh SHAPE only: voxels along the longest side (4..64)",
     )
     p.add_argument(
         "--up",
+        type=opt.axis,
         default="z",
         metavar="AXIS",
         help="mesh SHAPE only: the mesh axis that points up (x, y, z, -x, -y, -z)",
@@ -69,24 +82,29 @@ def configure(p):
     p.add_argument(
         "--voxel-size",
         dest="voxel_size_mm",
-        type=float,
+        type=opt.voxel_size,
         default=8.0,
         metavar="MM",
         help="voxel edge in mm written to puzzle.json",
     )
     p.add_argument("--quiet", action="store_true", help="no progress display")
-    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        type=opt.nonempty("output folder name"),
+        metavar="DIR",
+        help="output directory",
+    )
 
 
 def run(args) -> int:
-    from dissect.core.errors import InputError, RunFailure
+    from dissect.core.errors import RunFailure
     from dissect.core.io import check_output_dir
     from dissect.solver.interlock.run import run_interlock
     from dissect.solver.interlock.search import Request
 
-    if not args.voxel_size_mm > 0:
-        raise InputError(f"--voxel-size {args.voxel_size_mm}: must be positive")
-    out = check_output_dir(args.output)
+    # the request checks its choices (--method tree with --model recursive) before any work
     req = Request(
         pieces=args.pieces,
         equal=args.equal,
@@ -95,6 +113,7 @@ def run(args) -> int:
         seed=args.seed,
         time_limit_s=args.time_limit_s,
     )
+    out = check_output_dir(args.output, inputs=[args.shape])
     res, message = run_interlock(
         args.shape,
         req,

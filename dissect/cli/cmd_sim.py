@@ -7,7 +7,8 @@ DESCRIPTION = (
     "hand (held by its largest piece) and on a table along x, y and z, and dropped onto a blanket "
     "and onto a hard floor. A form is steady when every piece stays within the tolerance of its "
     "assembled place after every shake and blanket drop (add --strict to require the hard-floor "
-    "drops too). Exit 0 when every tested form is steady, 1 when one is not, 2 on bad input."
+    "drops too). Exit 0 when every tested form is steady, 1 when one is not, 2 on bad input (a "
+    "puzzle that `dissect verify` rejects, unless --no-verify)."
 )
 
 
@@ -42,9 +43,29 @@ PARAM_OPTIONS = [
 ]
 
 
+# The range of each of them, (low, high, low excluded), as sim.runner.check_request
+# has it: a value outside stops the command while parsing, naming the flag.
+PARAM_RANGES = {
+    "--fit-pressure": (0, 1000, False),
+    "--shake-hz": (0, 50, True),
+    "--shake-amplitude": (0, 200, False),
+    "--shake-seconds": (0, 60, True),
+    "--density": (0, 25, True),
+    "--tolerance": (0, None, True),
+    "--tolerance-deg": (0, None, True),
+    "--time-step": (0, 0.002, True),
+}
+
+
 def configure(p):
+    from . import options as opt
+    from .puzzle_input import add_no_verify
+
     p.add_argument(
-        "puzzle", metavar="PUZZLE.json", help="puzzle file (or a directory holding puzzle.json)"
+        "puzzle",
+        type=opt.nonempty("puzzle file name"),
+        metavar="PUZZLE.json",
+        help="puzzle file (or a directory holding puzzle.json)",
     )
     p.add_argument(
         "--form",
@@ -56,23 +77,28 @@ def configure(p):
         "--tests",
         default="shake,drop",
         metavar="LIST",
+        type=opt.choice_list(("shake", "drop")),
         help="comma-separated test families: shake (held + on a table, x y z), "
         "drop (onto a blanket and a hard floor)",
     )
     p.add_argument(
         "--friction",
-        type=float,
+        type=opt.number(0, 2),
         default=None,
         metavar="MU",
         help="PLA-on-PLA friction coefficient (default 0.25, the middle of the 0.12-0.38 "
         "measured for FDM prints; docs/sim.md)",
     )
     p.add_argument(
-        "--drop-height", type=float, default=0.8, metavar="M", help="drop height, metres"
+        "--drop-height",
+        type=opt.number(0, 10, lo_open=True),
+        default=0.8,
+        metavar="M",
+        help="drop height, metres",
     )
     p.add_argument(
         "--drops",
-        type=int,
+        type=opt.integer(1, 200),
         default=8,
         metavar="N",
         help="drop orientations (each dropped onto both floors)",
@@ -80,17 +106,24 @@ def configure(p):
     p.add_argument(
         "--voxel-size",
         dest="voxel_size_mm",
-        type=float,
+        type=opt.voxel_size,
         default=None,
         metavar="MM",
         help="voxel edge in mm (default: the puzzle's voxel_size_mm)",
     )
     for flag, _, metavar, text in PARAM_OPTIONS:
-        p.add_argument(flag, type=float, default=None, metavar=metavar, help=text)
+        lo, hi, lo_open = PARAM_RANGES[flag]
+        p.add_argument(
+            flag,
+            type=opt.number(lo, hi, lo_open=lo_open),
+            default=None,
+            metavar=metavar,
+            help=text,
+        )
     p.add_argument("--strict", action="store_true", help="hard-floor drops count toward steady")
     p.add_argument(
         "--seed",
-        type=int,
+        type=opt.seed,
         default=0,
         metavar="S",
         help="seed for the drop orientations (default 0)",
@@ -99,11 +132,13 @@ def configure(p):
     p.add_argument(
         "-o",
         "--out",
+        type=opt.nonempty("output folder name"),
         metavar="DIR",
         default=None,
         help="write DIR/sim.json and pictures of the worst test (worst.gif, worst_final.png)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    add_no_verify(p)
 
 
 def _params(args):
@@ -144,16 +179,17 @@ def summary_lines(rep: dict) -> list[str]:
 
 def run(args) -> int:
     from dissect.core import jsonfmt
-    from dissect.core.io import check_output_dir, staged_output
+    from dissect.core.io import check_output_dir, replaced_dir
     from dissect.core.progress import Progress
-    from dissect.core.puzzle import load
     from dissect.sim.runner import simulate
 
-    puzzle = load(args.puzzle)
+    from .puzzle_input import load_checked
+
     tests = tuple(t.strip() for t in args.tests.split(",") if t.strip())
     forms = None if args.form == "all" else [f.strip() for f in args.form.split(",") if f.strip()]
     params = _params(args)
-    out = check_output_dir(args.out) if args.out else None
+    out = check_output_dir(args.out, inputs=[args.puzzle]) if args.out else None
+    puzzle = load_checked(args.puzzle, verify=not args.no_verify)
     bar = Progress("sim", quiet=args.quiet)
 
     def progress(done, total, note):
@@ -170,7 +206,7 @@ def run(args) -> int:
         strict=args.strict,
     )
     if out is not None:
-        with staged_output(out) as tmp:
+        with replaced_dir(out) as tmp:
             rep = simulate(puzzle, out_dir=tmp, **kw)
     else:
         rep = simulate(puzzle, **kw)

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from dissect.core.errors import InputError
 from dissect.core.io import write_json_atomic
 from dissect.core.progress import Progress, warn
 from dissect.render.preview import form_image
@@ -39,6 +42,7 @@ def run_design(
     params.seed + jobs - 1 in parallel, one answer by its rule
     (design.portfolio). `voxelized`: the (a, b, vparams) of voxelize_pair when
     the caller has them (the meshes are then not read)."""
+    check_values(voxel_size_mm=voxel_size_mm, time_limit_s=params.time_limit_s)
     a, b, vparams = voxelized or voxelize_pair(
         mesh_a, mesh_b, resolution, up_a=up_a, up_b=up_b, names=tuple(form_names(mesh_a, mesh_b))
     )
@@ -100,6 +104,14 @@ def _finish(res: DesignResult, models, vparams: dict, params: Params, out_dir) -
         else lambda part: _write_partial(res.partial, models, part, params.pieces),
     )
     return res
+
+
+def check_values(**values) -> None:
+    """Positive finite numbers (a puzzle.json with voxel_size_mm null, or a
+    search that never ends, would come of anything else)."""
+    for name, v in values.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise InputError(f"`{name}` must be a positive finite number, got {v!r}")
 
 
 def _write_partial(state, models, part, m: int) -> None:

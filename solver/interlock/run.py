@@ -30,9 +30,11 @@ def run_interlock(
 ) -> tuple[Result, str]:
     """Returns (result, failure message or ""). Raises InputError on bad input."""
     from dissect.core.verify import verify
+    from dissect.solver.design.run import check_values
 
     from .search import check_request
 
+    check_values(voxel_size_mm=voxel_size_mm, time_limit_s=req.time_limit_s)
     shape = load_shape(spec, resolution, up)
     for w in shape.warnings:
         warn(w)
