@@ -147,6 +147,11 @@ def load_mesh(path, up: str = "z", *, up_param: str = "up"):
         )
     rot = up_rotation(up, up_param)
     kind = path.suffix[1:].upper()
+    if kind in ("OBJ", "OFF"):  # text-only formats: binary data is not one, whatever
+        # trimesh makes of it (with charset_normalizer installed it decodes anything)
+        with open(path, "rb") as fh:
+            if b"\0" in fh.read(65536):
+                raise InputError(f"{path} is not a readable {kind} mesh (binary data)")
     try:
         with _warnings.catch_warnings():
             _warnings.simplefilter("ignore")

@@ -60,15 +60,14 @@ def test_ruff_lint_and_format():
 
 def test_library_errors_name_parameters_not_options():
     """Only dissect/cli knows option names: a raise outside it names `parameters`
-    (other programs' options, prusa-slicer's and Ray's, excepted)."""
+    (other programs' options, prusa-slicer's, excepted)."""
     raise_re = re.compile(r"raise \w+\((?:[^()]|\([^()]*\))*\)", re.S)
     bad = []
     for top in LIBRARY:
         p = ROOT / top
         for f in [p] if p.is_file() else sorted(p.rglob("*.py")):
             for m in raise_re.finditer(f.read_text()):
-                # other programs' own options: the slicer's, Ray's
-                text = m.group(0).replace("prusa-slicer --", "").replace("ray start --", "")
+                text = m.group(0).replace("prusa-slicer --", "")  # the slicer's own options
                 if re.search(r"(?<![\w-])--[a-z]", text):
                     bad.append(f"{f.relative_to(ROOT)}: {m.group(0)[:80]}")
     assert not bad, "\n".join(bad)

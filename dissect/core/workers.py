@@ -293,7 +293,7 @@ class RayPool:
 
                 raise InputError(
                     f"cannot reach the Ray cluster at {address}: {_error_text(exc)} "
-                    "(start one with `ray start --head`)"
+                    "(is a Ray head running there? docs/cluster.md)"
                 ) from None
         self.task_timeout = task_timeout
         self.min_interval = min_interval
