@@ -14,6 +14,6 @@
   postprocess  5.5 adding deleted boundary voxels back
 and the plumbing: state (the construction state), alignments (FFT overlap
 of two volumes), designer (`design_models`: voxel models -> puzzle), run
-(`run_design`: meshes -> files), planned + plan (our method, the default),
-portfolio (seeds in parallel: `--jobs`, `--cluster`).
+(`run_design`: meshes -> files), portfolio (seeds in parallel, in processes
+or on Ray: `PortfolioParams`, `design_portfolio`).
 """
