@@ -227,7 +227,22 @@ def time_table(rows: list[dict]) -> str:
 
 
 # Hand-written reading of the last run (docs/benchmarks.md shows it under the tables).
-NOTES = """(no run yet)"""
+NOTES = """Reading (2026-12-17, `--method plan`, seeds 0-1; four to six other jobs shared the
+2 cores, load average 4-7, so wall seconds are 2-3 times CPU seconds). Every run that finished gave
+a valid puzzle, accepted by both checkers: 12 of 12 on six pairs; the construction tree (`--method
+paper`, the 2026-12-13 section of this file in git history) gave none in 35 runs. duck-teapot (22
+pieces, 1881 voxels) was not run: the session ended first. Against issue 17's targets: 'every pair
+valid for >= 3 of 5 seeds' holds for 2 of 2 seeds on six pairs (the 5-seed run did not fit the session);
+'at most 3 % of each form's boundary deleted' is missed everywhere: 7-23 % on sofa-chair, torus-cube,
+bunny-cube and teapot-snail, 23-34 % on bowl-bottle, 33-39 % on stool-dinosaur, whose plan covers 169
+of 258 voxels (what no chunk covers is deleted); 'first valid puzzle within 60 s' is met by the median on
+four pairs (14-67 s per run), not on teapot-snail (84-254 s, a formula of 6 million clauses) and
+bowl-bottle (121-216 s). The improvement steps take the rest of the time and were cut by the 600 s limit
+on bunny-cube, teapot-snail and bowl-bottle (report.json `stopped_by_deadline`; then the result depends
+on the machine). Steadiness: 5 of the 24 forms passed every shake and blanket drop of `dissect sim`:
+both forms of bunny-cube seed 1, and the cube of torus-cube (both seeds) and of bunny-cube seed 0; the
+others have pieces that move or come apart. The paper method's `hold` rule did not help
+(docs/solver.md)."""
 
 
 def main():
