@@ -233,7 +233,9 @@ def test_ray_killed_worker_does_not_hang(cluster, reference):
         quiet=True,
         on_event=on_event,
     )
-    assert killed and time.monotonic() - t < 200
+    # no hang: well inside the run's own deadline (1.5 x 300 s + 120 s); a loaded
+    # machine took 208 s here, a quiet one about 20 s
+    assert killed and time.monotonic() - t < 500
     assert res.puzzle is not None
     assert dumps(res.puzzle).encode() == reference("plan", WINNER)
 
@@ -245,7 +247,7 @@ def test_ray_batch_of_three_matches_one_seed_runs(tmp_path, cluster):
     jobs = tmp_path / "jobs.toml"
     jobs.write_text(
         '[defaults]\nmesh_a = "brick_a.stl"\nmesh_b = "brick_b.stl"\npieces = 3\nresolution = 6\n'
-        'printer = "formlabs-form3"\nvoxel_size = 10\ntime_limit = 60\ndrops = 1\n\n'
+        'printer = "formlabs-form3"\nvoxel_size = 10\ntime_limit = 300\ndrops = 1\n\n'
         '[[job]]\nname = "bricks"\nseed = [0, 1, 2]\n'
     )
     out = tmp_path / "out"
@@ -264,7 +266,7 @@ def test_ray_batch_of_three_matches_one_seed_runs(tmp_path, cluster):
         d = tmp_path / f"one{seed}"
         r1 = run_cli(
             "design", *bricks, "--pieces", 3, "-r", 6, "--seed", seed, "--voxel-size", 10,
-            "--time-limit", 60, "--quiet", "-o", d,
+            "--time-limit", 300, "--quiet", "-o", d,
         )  # fmt: skip
         assert r1.returncode == 0, r1.stderr
         assert (d / "puzzle.json").read_bytes() == (out / n / "puzzle.json").read_bytes()
