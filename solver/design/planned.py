@@ -105,6 +105,8 @@ class PlanFormula(ClauseBuilder):
         for j, pair in enumerate(pairs):
             self._piece(j, pair, radius, rotations)
         self.cost: list[int] = []
+        self.D: list = [None, None]  # per form: direction literals (m, 7), set by _order
+        self.B: list = [None, None]  # per form: "a leaves before b" literals (m, m)
         for f in (0, 1):
             self._exclusive(f, notice[f])
         for f in (0, 1):
@@ -166,7 +168,6 @@ class PlanFormula(ClauseBuilder):
         nt = notice[tuple(self.vox[f].T)]
         w = np.rint(nt * NOTICE_STEPS).astype(int)
         w[(nt > 0) & (w == 0)] = 1
-        self.forced = getattr(self, "forced", 0)
         for v, c in enumerate(self.cand[f]):
             lits = [lit for _, lit in c]
             for a in range(len(lits)):
@@ -174,8 +175,7 @@ class PlanFormula(ClauseBuilder):
                     self.add([-lits[a], -lits[b]])
             if w[v] == 0:
                 continue
-            if not lits:  # no piece can reach it: deleted whatever happens
-                self.forced += int(w[v])
+            if not lits:  # no piece can reach it: deleted whatever happens, costs nothing to choose
                 continue
             dl = int(self.new(1)[0])  # dl <-> v in no piece
             self.add([dl] + lits)
@@ -210,8 +210,6 @@ class PlanFormula(ClauseBuilder):
                 for c in range(m):
                     if c != a and c != b:
                         self.add([-B[a, b], -B[b, c], B[a, c]])
-        if not hasattr(self, "D"):
-            self.D, self.B = [None, None], [None, None]
         self.D[f], self.B[f] = D, B
 
     def _removal(self, f: int):
