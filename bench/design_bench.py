@@ -8,6 +8,7 @@ design section of docs/benchmarks.md.
 
 Usage: python bench/design_bench.py [--seeds 5] [--time-limit 600] [--jobs 2]
        [--method plan|paper] [--pairs sofa-chair,torus-cube,...] [--write]
+       [--json FILE] [--resume EARLIER.json] [--from-json FILE] [--keep DIR]
 Each valid puzzle is also run through `dissect sim` (its verdict per form).
 Meshes come from ../shared/meshes (not shipped: several are not free to copy).
 """
@@ -68,8 +69,11 @@ PAIRS = {
 }
 
 
-def run_one(report, name: str, seed: int, time_limit: float, method: str = "plan") -> dict:
-    """One (pair, seed) run, as a task of dissect.core.workers (report: its progress)."""
+def run_one(
+    report, name: str, seed: int, time_limit: float, method: str = "plan", keep: str | None = None
+) -> dict:
+    """One (pair, seed) run, as a task of dissect.core.workers (report: its progress).
+    With `keep`, the puzzle and its sim.json are kept in keep/PAIR-sSEED/."""
     sys.path.insert(0, str(ROOT))
     from dissect.core.puzzle import save
     from dissect.solver.design.designer import design_models
@@ -102,6 +106,9 @@ def run_one(report, name: str, seed: int, time_limit: float, method: str = "plan
     }
     if r.puzzle is not None:
         with tempfile.TemporaryDirectory() as d:
+            if keep:
+                d = Path(keep) / f"{name}-s{seed}"
+                d.mkdir(parents=True, exist_ok=True)
             p = Path(d) / "puzzle.json"
             save(r.puzzle, p)
             if REFERENCE.exists():
@@ -115,28 +122,38 @@ def run_one(report, name: str, seed: int, time_limit: float, method: str = "plan
                 cmd + ["--drops", str(SIM_DROPS)], capture_output=True, text=True, cwd=ROOT
             )
             row["sim_s"] = round(time.perf_counter() - t, 1)
+            if keep:
+                (Path(d) / "sim.json").write_text(sim.stdout)
             try:
                 rep = json.loads(sim.stdout)
                 row["sim"] = {f["name"]: bool(f["steady"]) for f in rep["forms"]}
+                row["hold"] = {f["name"]: (f.get("hold") or {}).get("g") for f in rep["forms"]}
             except (ValueError, KeyError, TypeError):
                 row["sim"] = {"error": (sim.stderr or sim.stdout).strip()[-200:]}
     return row
 
 
 def run_all(
-    jobs, time_limit: float, workers: int, cluster=None, method: str = "plan", json_path=None
+    jobs,
+    time_limit: float,
+    workers: int,
+    cluster=None,
+    method: str = "plan",
+    json_path=None,
+    keep=None,
+    keep_dir=None,
 ) -> list[dict]:
     """Every (pair, seed) on the workers of dissect.core.workers (the pool of the
     seed portfolio: local processes, or Ray tasks with --cluster). Each row is
     printed as it comes and, with json_path, the rows so far are written there
-    (so a long run can be tabled before it ends)."""
+    (so a long run can be tabled before it ends), after the rows of `keep`."""
     sys.path.insert(0, str(ROOT))
     from dissect.core.workers import open_pool
 
     rows = {}
     with open_pool(workers, cluster, task_timeout=time_limit * 1.5 + 120) as pool:
         for j in jobs:
-            pool.submit(j, run_one, j[0], j[1], time_limit, method)
+            pool.submit(j, run_one, j[0], j[1], time_limit, method, keep_dir)
         while pool.pending():
             for kind, key, value in pool.events(1.0):
                 if kind == "done":
@@ -145,7 +162,7 @@ def run_all(
                         f"{value['pair']} seed {value['seed']}: valid {value['valid']}", flush=True
                     )
                     if json_path:
-                        done = [rows[j] for j in jobs if j in rows]
+                        done = list((keep or {}).values()) + [rows[j] for j in jobs if j in rows]
                         Path(json_path).write_text(json.dumps(done, indent=1))
                 elif kind in ("lost", "error"):
                     print(f"{key}: {kind}: {value}", file=sys.stderr)
@@ -153,6 +170,25 @@ def run_all(
 
 
 SIM_DROPS = 4  # drops per floor in the benchmark's steadiness check (dissect sim's default: 8)
+
+
+def fill_hold(rows: list[dict], keep: Path) -> None:
+    """Rows run before `dissect sim` reported the weakest fit: compute it from the
+    kept puzzle (keep/PAIR-sSEED/puzzle.json), as `dissect sim` does by default."""
+    sys.path.insert(0, str(ROOT))
+    from dissect.core.puzzle import load
+    from dissect.sim.model import SimParams, build_form
+    from dissect.sim.runner import hold_report
+
+    for r in rows:
+        p = keep / f"{r['pair']}-s{r['seed']}" / "puzzle.json"
+        if r.get("hold") or not p.exists():
+            continue
+        pz = load(p)
+        r["hold"] = {}
+        for k, f in enumerate(pz.forms):
+            h = hold_report(build_form(pz, k, SimParams()), SimParams())
+            r["hold"][f.name] = h["g"] if h else None
 
 
 def _first_s(row) -> float | None:
@@ -176,8 +212,8 @@ def table(rows: list[dict], seeds: int, time_limit: float) -> str:
     out = [
         f"| pair | m | grids (ours) | valid / {seeds} seeds | holes after post-processing, "
         "A / B (share of boundary, median [max]) | first valid s (median) | total s (median) | "
-        "steady in sim (forms) | paper (res, min) |",
-        "|---|---:|---|---:|---|---:|---:|---|---|",
+        "steady in sim (forms) | weakest fit, g (median [min]) | paper (res, min) |",
+        "|---|---:|---|---:|---|---:|---:|---|---|---|",
     ]
     for name in PAIRS:
         rs = [r for r in rows if r["pair"] == name]
@@ -192,6 +228,10 @@ def table(rows: list[dict], seeds: int, time_limit: float) -> str:
         hole_txt = " / ".join(f"{_median(h):.1f} % [{max(h):.1f}]" for h in holes) if ok else "-"
         firsts = [x for x in (_first_s(r) for r in ok) if x is not None]
         steady = sum(sum(v is True for v in r.get("sim", {}).values()) for r in ok)
+        holds = [
+            g if g is not None else float("inf") for r in ok for g in (r.get("hold") or {}).values()
+        ]
+        hold_txt = f"{_median(holds):.1f} [{min(holds):.1f}]" if holds else "-"
         dims = " - ".join("x".join(map(str, d)) for d in rs[0]["dims"])
         paper = PAIRS[name]
         total = (
@@ -200,9 +240,31 @@ def table(rows: list[dict], seeds: int, time_limit: float) -> str:
         out.append(
             f"| {name} | {paper[5]} | {dims} ({rs[0]['voxels'][0]} vox) | {len(ok)} | {hole_txt} | "
             f"{'%.0f' % _median(firsts) if firsts else '-'} | {total} | "
-            f"{f'{steady} of {2 * len(ok)}' if ok else '-'} | {paper[6]}, {paper[7]:.1f} |"
+            f"{f'{steady} of {2 * len(ok)}' if ok else '-'} | {hold_txt} | {paper[6]}, {paper[7]:.1f} |"
         )
     return "\n".join(out)
+
+
+def hold_split(rows: list[dict]) -> str:
+    """How the weakest fit (dissect.core.hold) separates the forms `dissect sim`
+    found steady from the others, over every form with both numbers."""
+    pairs = []
+    for r in rows:
+        for name, steady in (r.get("sim") or {}).items():
+            g = (r.get("hold") or {}).get(name, "missing")
+            if isinstance(steady, bool) and g != "missing":
+                pairs.append((float("inf") if g is None else g, steady))
+    good = sorted(g for g, st in pairs if st)
+    bad = sorted(g for g, st in pairs if not st)
+    if not good or not bad:
+        return ""
+    cut = good[0]
+    return (
+        f"Weakest fit against the sim's verdict, {len(pairs)} forms: the {len(good)} steady forms hold "
+        f"{cut:.1f}-{good[-1]:.1f} g (median {_median(good):.1f}); of the {len(bad)} others, "
+        f"{sum(g < cut for g in bad)} hold less than {cut:.1f} g (median {_median(bad):.1f} g, "
+        f"{sum(g == 0 for g in bad)} hold nothing)."
+    )
 
 
 def time_table(rows: list[dict]) -> str:
@@ -256,6 +318,14 @@ def main():
     ap.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     ap.add_argument("--json", metavar="FILE", help="also write the raw rows")
     ap.add_argument(
+        "--keep", metavar="DIR", help="keep each puzzle.json and sim.json in DIR/PAIR-sSEED/"
+    )
+    ap.add_argument(
+        "--resume",
+        metavar="FILE",
+        help="reuse the rows of an earlier --json run (same method) and run only the missing (pair, seed)s",
+    )
+    ap.add_argument(
         "--from-json",
         metavar="FILE",
         help="do not run: rebuild the table (and docs) from --json rows",
@@ -263,15 +333,37 @@ def main():
     a = ap.parse_args()
     if a.from_json:
         rows = json.loads(Path(a.from_json).read_text())
+        if a.keep:
+            fill_hold(rows, Path(a.keep))
     else:
         if not MESHES.exists():
             sys.exit(f"needs the test meshes in {MESHES}")
         names = [n for n in a.pairs.split(",") if n]
         jobs = [(n, s) for n in names for s in range(a.seeds)]
-        rows = run_all(jobs, a.time_limit, a.jobs, a.cluster, a.method, json_path=a.json)
+        old = {}
+        if a.resume:
+            for r in json.loads(Path(a.resume).read_text()):
+                if r.get("method", "paper") == a.method and (r["pair"], r["seed"]) in jobs:
+                    old[(r["pair"], r["seed"])] = r
+        todo = [j for j in jobs if j not in old]
+        if a.resume:
+            print(f"{len(old)} rows reused from {a.resume}, {len(todo)} to run", flush=True)
+        new = run_all(
+            todo,
+            a.time_limit,
+            a.jobs,
+            a.cluster,
+            a.method,
+            json_path=a.json,
+            keep=old,
+            keep_dir=a.keep,
+        )
+        rows = [old[j] for j in jobs if j in old] + new
+        rows.sort(key=lambda r: (list(PAIRS).index(r["pair"]), r["seed"]))
     text = table(rows, a.seeds, a.time_limit)
     times = time_table(rows)
-    print(text + "\n\n" + times)
+    split = hold_split(rows)
+    print(text + "\n\n" + times + ("\n\n" + split if split else ""))
     if a.json:
         Path(a.json).write_text(json.dumps(rows, indent=1))
     if a.write:
@@ -290,6 +382,7 @@ def main():
             + "\n\nSeconds per step (median over the valid runs):\n\n"
             + times
             + "\n\n"
+            + (split + "\n\n" if split else "")
             + NOTES
             + "\n"
         )

@@ -165,6 +165,7 @@ def simulate(
                 "confined_pads": fit["confined_pads"],
                 "confined_area_faces": _round(fit["confined_area_faces"], 2),
             },
+            "hold": hold_report(model, params),
             "failures": [failure_line(r) for r in records if not r["pass"]],
             "tests": records,
         }
@@ -195,6 +196,32 @@ def simulate(
             report["pictures"] = write_worst(out_dir, worst[3], worst[2], caption)
         write_json_atomic(out_dir / "sim.json", report)
     return report
+
+
+def hold_report(model, params: SimParams) -> dict | None:
+    """The form's weakest movable set and what its snug fit holds it with
+    (dissect.core.hold; the held piece is the largest, as in the shake test).
+    None when no set of pieces can slide without the held piece."""
+    from dissect.core.hold import hold_g, weakest_sets
+
+    ws = weakest_sets(model.labels, held=model.largest())
+    if not ws:
+        return None
+    w = ws[0]
+    g = hold_g(
+        w.faces_per_voxel,
+        model.voxel_mm,
+        params.friction,
+        params.fit_pressure_kpa,
+        params.density_g_cm3,
+    )
+    return {
+        "g": _round(g, 2),
+        "direction": w.direction,
+        "pieces": list(w.pieces),
+        "voxels": w.voxels,
+        "clamped_faces": w.clamped_faces,
+    }
 
 
 def _parameters(p: SimParams, puzzle, voxel_size_mm, seed, tests) -> dict:

@@ -53,6 +53,11 @@ def test_nested_cups_are_steady(cups_report):
         soft = [t for t in f["tests"] if not t["test"].startswith("drop-hard")]
         assert max(t["max_displacement_voxels"] for t in soft) < 0.2
         assert f["fit"]["confined_pads"] > 0
+        # the weak link the report names: the inner pair slides out along its
+        # free direction, held by 80 clamped faces for its 80 voxels (docs/sim.md)
+        h = f["hold"]
+        assert (h["pieces"], h["clamped_faces"], h["voxels"]) == ([1, 2], 80, 80)
+        assert h["g"] == pytest.approx(62, abs=0.5)
 
 
 def test_a_designed_puzzle_is_steady():

@@ -166,6 +166,13 @@ def summary_lines(rep: dict) -> list[str]:
             f"form {f['name']}: {verdict} ({n} tests, worst {worst['max_displacement_voxels']:.2f} "
             f"voxel in {worst['test']}{tail})"
         )
+        h = f.get("hold")
+        if h:
+            who = "piece" if len(h["pieces"]) == 1 else "pieces"
+            lines.append(
+                f"  weakest fit: {who} {', '.join(map(str, h['pieces']))} can slide {h['direction']}, "
+                f"held by {h['clamped_faces']} clamped faces for {h['voxels']} voxels: {h['g']:.1f} g"
+            )
         for line in f["failures"]:
             lines.append(f"  {line}")
     p = rep["parameters"]

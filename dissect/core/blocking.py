@@ -30,16 +30,23 @@ def blocking_graphs(labels: np.ndarray, n: int | None = None) -> np.ndarray:
         n = int(labels.max()) if labels.size else 0
     G = np.zeros((6, n + 1, n + 1), dtype=bool)
     for ax in range(3):
-        lo = [slice(None)] * 3
-        hi = [slice(None)] * 3
-        lo[ax], hi[ax] = slice(None, -1), slice(1, None)
-        a = labels[tuple(lo)].ravel()
-        b = labels[tuple(hi)].ravel()
-        m = (a > 0) & (b > 0) & (a != b)
-        a, b = a[m], b[m]
+        a, b = face_pairs(labels, ax)
         G[2 * ax, a, b] = True  # a's +axis neighbour is b
         G[2 * ax + 1, b, a] = True  # b's -axis neighbour is a
     return G
+
+
+def face_pairs(labels: np.ndarray, ax: int) -> tuple[np.ndarray, np.ndarray]:
+    """(a, b), one entry per face normal to axis `ax` between two different
+    pieces: a voxel of piece a[i] has its +ax neighbour in piece b[i]."""
+    labels = np.asarray(labels)
+    lo = [slice(None)] * 3
+    hi = [slice(None)] * 3
+    lo[ax], hi[ax] = slice(None, -1), slice(1, None)
+    a = labels[tuple(lo)].ravel()
+    b = labels[tuple(hi)].ravel()
+    m = (a > 0) & (b > 0) & (a != b)
+    return a[m], b[m]
 
 
 def _scc(adj: np.ndarray):

@@ -145,7 +145,7 @@ class PlanParams:
     the common chunks, then the whole puzzle as one SAT formula, then improvement."""
 
     ball_radius_voxels: int = 0  # a piece stays within this BFS distance of its seeds
-    # (0: ceil(1.5 M^(1/3)) + 1; each further plan tried adds one)
+    # (0: ceil(1.5 M^(1/3)) + 1, at most BALL_RADIUS_MAX; each further plan tried adds one)
     rotations: int = 8  # rotations about its seed pair each piece may take
     plans: int = 3  # plans (new seeds, wider balls) tried before giving up
     first_conflicts: int = 400000  # conflicts for a first puzzle, per plan

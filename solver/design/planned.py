@@ -44,6 +44,12 @@ from .plan import SeedPair
 from .state import DELETED, EMPTY, PieceRecord, State, Transform, gather
 
 NOTICE_STEPS = 4  # N(v) in quarters: a fully noticeable voxel weighs 4
+# The automatic ball radius grows with the piece size M but stops here: a ball of
+# radius 7 holds 575 voxels inside a solid, over 4 times the largest piece (1.4 M)
+# up to M = 100, and a wider one only grows the formula (duck-teapot, M = 85: 8.4
+# million clauses at radius 8 and no first puzzle in 600 s; 5.3 million at 7, a
+# first puzzle in 491 s; docs/solver.md).
+BALL_RADIUS_MAX = 7
 
 
 def ball(occ: np.ndarray, seed, radius: int) -> np.ndarray:
@@ -483,6 +489,12 @@ def _neighbourhood(state: State, j: int, k: int, rng: np.random.Generator) -> se
     return {j + 1, *others[: k - 1]}
 
 
+def ball_radius(M: float) -> int:
+    """The automatic ball radius (voxels) for pieces of M voxels: ceil(1.5 M^(1/3)) + 1,
+    at most BALL_RADIUS_MAX."""
+    return min(int(np.ceil(1.5 * M ** (1 / 3))) + 1, BALL_RADIUS_MAX)
+
+
 def design(inp, params, progress=None) -> tuple[State, dict]:
     """The planned design of `inp` (search.Inputs) under `params` (Params):
     up to `params.plan.plans` plans, each with new seeds and a ball one voxel
@@ -496,7 +508,7 @@ def design(inp, params, progress=None) -> tuple[State, dict]:
     deadline = time.monotonic() + params.time_limit_s
     lo = int(np.ceil(params.tree.size_min_m * inp.M))
     hi = int(np.floor(params.tree.size_max_m * inp.M))
-    radius = pp.ball_radius_voxels or int(np.ceil(1.5 * inp.M ** (1 / 3))) + 1
+    radius = pp.ball_radius_voxels or ball_radius(inp.M)
     attempts = []
     spent = [0, 0]  # conflicts and improvement steps of the plans tried before
 
