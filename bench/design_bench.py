@@ -258,12 +258,16 @@ def hold_split(rows: list[dict]) -> str:
     bad = sorted(g for g, st in pairs if not st)
     if not good or not bad:
         return ""
-    cut = good[0]
+
+    def below(xs, g):
+        return sum(x < g for x in xs)
+
     return (
-        f"Weakest fit against the sim's verdict, {len(pairs)} forms: the {len(good)} steady forms hold "
-        f"{cut:.1f}-{good[-1]:.1f} g (median {_median(good):.1f}); of the {len(bad)} others, "
-        f"{sum(g < cut for g in bad)} hold less than {cut:.1f} g (median {_median(bad):.1f} g, "
-        f"{sum(g == 0 for g in bad)} hold nothing)."
+        f"Weakest fit (`dissect sim`'s `hold`) against the verdict, {len(pairs)} forms with both: "
+        f"the {len(good)} steady forms hold {good[0]:.1f}-{good[-1]:.1f} g (median {_median(good):.1f}), "
+        f"the {len(bad)} others {bad[0]:.1f}-{bad[-1]:.1f} g (median {_median(bad):.1f}; "
+        f"{sum(g == 0 for g in bad)} hold nothing). Below 10 g: {below(good, 10)} of the {len(good)} "
+        f"steady forms, {below(bad, 10)} of the {len(bad)} others."
     )
 
 
@@ -289,22 +293,21 @@ def time_table(rows: list[dict]) -> str:
 
 
 # Hand-written reading of the last run (docs/benchmarks.md shows it under the tables).
-NOTES = """Reading (2026-12-17, `--method plan`, seeds 0-1; four to six other jobs shared the
-2 cores, load average 4-7, so wall seconds are 2-3 times CPU seconds). Every run that finished gave
-a valid puzzle, accepted by both checkers: 12 of 12 on six pairs; the construction tree (`--method
-paper`, the 2026-12-13 section of this file in git history) gave none in 35 runs. duck-teapot (22
-pieces, 1881 voxels) was not run: the session ended first. Against issue 17's targets: 'every pair
-valid for >= 3 of 5 seeds' holds for 2 of 2 seeds on six pairs (the 5-seed run did not fit the session);
-'at most 3 % of each form's boundary deleted' is missed everywhere: 7-23 % on sofa-chair, torus-cube,
-bunny-cube and teapot-snail, 23-34 % on bowl-bottle, 33-39 % on stool-dinosaur, whose plan covers 169
-of 258 voxels (what no chunk covers is deleted); 'first valid puzzle within 60 s' is met by the median on
-four pairs (14-67 s per run), not on teapot-snail (84-254 s, a formula of 6 million clauses) and
-bowl-bottle (121-216 s). The improvement steps take the rest of the time and were cut by the 600 s limit
-on bunny-cube, teapot-snail and bowl-bottle (report.json `stopped_by_deadline`; then the result depends
-on the machine). Steadiness: 5 of the 24 forms passed every shake and blanket drop of `dissect sim`:
-both forms of bunny-cube seed 1, and the cube of torus-cube (both seeds) and of bunny-cube seed 0; the
-others have pieces that move or come apart. The paper method's `hold` rule did not help
-(docs/solver.md)."""
+NOTES = """Reading (2026-12-17, `--method plan`, seeds 0-4, 600 s each, 2 jobs). Seeds 0-1 of
+the six pairs ran with four to six other jobs on the 2 cores (load 4-7), seeds 2-4 and duck-teapot
+with one or two prototype runs beside them (load 2-4), so the runs cut by the time limit (`stopped_by_deadline`:
+bunny-cube, bowl-bottle, teapot-snail, duck-teapot) improved less on seeds 0-1. duck-teapot ran after
+the ball radius cap of 7 (docs/solver.md; before it, 0 of 5 seeds found a first puzzle in 600 s); the
+cap changes no other pair's formula, so their rows stand for the same code. The weakest fit is
+computed from the kept puzzles, so it is missing for seeds 0-1 of the six pairs. Against issue 17:
+'every pair valid for >= 3 of 5 seeds (both checkers)' holds: 5 of 5 on six pairs, 3 of 5 on
+duck-teapot (the others ran out of time before a first puzzle). 'At most 3 % of each form's boundary
+deleted' is missed everywhere: medians 7-18 % where the shapes have much in common, 22-36 % on
+bowl-bottle, stool-dinosaur and duck-teapot. 'First valid puzzle within 60 s' is met by the median on
+four pairs (11-51 s), not on bowl-bottle (121 s), teapot-snail (207 s) or duck-teapot (355-546 s).
+Steadiness is the gap: 17 of the 66 forms pass every shake and blanket drop of `dissect sim`; 16 of
+the 30 unsteady forms kept come apart even on the shaken table, and their weakest fit is mostly a
+group of pieces held by a few clamped faces (below)."""
 
 
 def main():
