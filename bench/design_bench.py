@@ -140,13 +140,14 @@ def run_all(
     cluster=None,
     method: str = "plan",
     json_path=None,
-    keep=None,
+    reused=None,
     keep_dir=None,
 ) -> list[dict]:
     """Every (pair, seed) on the workers of dissect.core.workers (the pool of the
     seed portfolio: local processes, or Ray tasks with --cluster). Each row is
     printed as it comes and, with json_path, the rows so far are written there
-    (so a long run can be tabled before it ends), after the rows of `keep`."""
+    (so a long run can be tabled before it ends), after the rows of `reused` (an earlier
+    run's, {(pair, seed): row}); keep_dir is run_one's `keep`."""
     sys.path.insert(0, str(ROOT))
     from dissect.core.workers import open_pool
 
@@ -162,7 +163,7 @@ def run_all(
                         f"{value['pair']} seed {value['seed']}: valid {value['valid']}", flush=True
                     )
                     if json_path:
-                        done = list((keep or {}).values()) + [rows[j] for j in jobs if j in rows]
+                        done = list((reused or {}).values()) + [rows[j] for j in jobs if j in rows]
                         Path(json_path).write_text(json.dumps(done, indent=1))
                 elif kind in ("lost", "error"):
                     print(f"{key}: {kind}: {value}", file=sys.stderr)
@@ -177,7 +178,7 @@ def fill_hold(rows: list[dict], keep: Path) -> None:
     kept puzzle (keep/PAIR-sSEED/puzzle.json), as `dissect sim` does by default."""
     sys.path.insert(0, str(ROOT))
     from dissect.core.puzzle import load
-    from dissect.sim.model import SimParams, build_form
+    from dissect.sim.model import SimParams
     from dissect.sim.runner import hold_report
 
     for r in rows:
@@ -186,8 +187,8 @@ def fill_hold(rows: list[dict], keep: Path) -> None:
             continue
         pz = load(p)
         r["hold"] = {}
-        for k, f in enumerate(pz.forms):
-            h = hold_report(build_form(pz, k, SimParams()), SimParams())
+        for f in pz.forms:
+            h = hold_report(f.labels, pz.voxel_size_mm, SimParams())
             r["hold"][f.name] = h["g"] if h else None
 
 
@@ -358,7 +359,7 @@ def main():
             a.cluster,
             a.method,
             json_path=a.json,
-            keep=old,
+            reused=old,
             keep_dir=a.keep,
         )
         rows = [old[j] for j in jobs if j in old] + new

@@ -11,6 +11,7 @@ Same puzzle, parameters and seed: the same report, byte for byte.
 from __future__ import annotations
 
 from dissect.core.errors import InputError
+from dissect.core.hold import hold_g, weakest_sets
 
 from . import scenarios
 from .model import SimParams, build_form
@@ -165,7 +166,7 @@ def simulate(
                 "confined_pads": fit["confined_pads"],
                 "confined_area_faces": _round(fit["confined_area_faces"], 2),
             },
-            "hold": hold_report(model, params),
+            "hold": hold_report(model.labels, model.voxel_mm, params),
             "failures": [failure_line(r) for r in records if not r["pass"]],
             "tests": records,
         }
@@ -198,19 +199,18 @@ def simulate(
     return report
 
 
-def hold_report(model, params: SimParams) -> dict | None:
-    """The form's weakest movable set and what its snug fit holds it with
-    (dissect.core.hold; the held piece is the largest, as in the shake test).
-    None when no set of pieces can slide without the held piece."""
-    from dissect.core.hold import hold_g, weakest_sets
-
-    ws = weakest_sets(model.labels, held=model.largest())
+def hold_report(labels, voxel_mm: float, params: SimParams) -> dict | None:
+    """The weakest movable set of a form's label grid and what its snug fit
+    holds it with (dissect.core.hold; the held piece is the largest, by the rule
+    of FormModel.largest and the shake test). None when no set of pieces can
+    slide without the held piece."""
+    ws = weakest_sets(labels)
     if not ws:
         return None
     w = ws[0]
     g = hold_g(
         w.faces_per_voxel,
-        model.voxel_mm,
+        voxel_mm,
         params.friction,
         params.fit_pressure_kpa,
         params.density_g_cm3,

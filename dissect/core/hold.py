@@ -134,30 +134,23 @@ def weakest_sets(labels: np.ndarray, held: int | None = None) -> list[WeakSet]:
             np.fill_diagonal(cap, 0)
             return _source_side(cap, s, t)[:n]
 
+        def size(S: np.ndarray) -> tuple[int, int]:  # clamped faces across S's cut, voxels of S
+            return int(par[np.ix_(S, ~S)].sum()), int(nvox[S].sum())
+
         S = cut(3 * int(nvox.sum()) + 1, 1)  # a voxel outweighs every face: the largest closed set
         if not S.any():
             continue
+        faces, vox = size(S)
         while True:
-            faces = int(par[np.ix_(S, ~S)].sum())
-            vox = int(nvox[S].sum())
             better = cut(faces, vox)  # den * A - num * N < 0 means A / N < faces / vox
             if not better.any():
                 break
-            f2, v2 = int(par[np.ix_(better, ~better)].sum()), int(nvox[better].sum())
+            f2, v2 = size(better)
             if f2 * vox >= faces * v2:
                 break
-            S = better
-        faces = int(par[np.ix_(S, ~S)].sum())
-        out.append(
-            WeakSet(name, tuple(ids[i] for i in np.flatnonzero(S)), int(nvox[S].sum()), faces)
-        )
-    out.sort(
-        key=lambda w: (
-            w.clamped_faces * 1.0 / w.voxels,
-            len(w.pieces),
-            DIR_NAMES.index(w.direction),
-        )
-    )
+            S, faces, vox = better, f2, v2
+        out.append(WeakSet(name, tuple(ids[i] for i in np.flatnonzero(S)), vox, faces))
+    out.sort(key=lambda w: (w.faces_per_voxel, len(w.pieces), DIR_NAMES.index(w.direction)))
     return out
 
 
