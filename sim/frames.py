@@ -10,14 +10,49 @@ looks at the assembly from azimuth 35 deg, 25 deg above the horizon.
 from __future__ import annotations
 
 import os
+import sys
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
 from .model import FormModel
 from .scenarios import TestSpec, corners, run
-from .world import pybullet, quat_from_matrix, quiet
+from .world import quat_from_matrix
+
+
+@contextmanager
+def quiet():
+    """Silence the C library: pybullet prints its build time on stderr and
+    URDF warnings on stdout (which would corrupt `--json` output)."""
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in saved:
+            os.close(fd)
+
+
+_PB = []
+
+
+def pybullet():
+    """The pybullet module, imported once (quietly)."""
+    if not _PB:
+        with quiet():
+            import pybullet as pb
+        _PB.append(pb)
+    return _PB[0]
+
 
 SIZE = (400, 300)  # per view
 YAWS = (35, 215)  # two views from opposite sides: a piece can slide out of either

@@ -2,11 +2,11 @@
 
 `SimParams` holds every physical and numerical parameter with its unit and
 default (docs/sim.md says where each default comes from). `build_form`
-turns one form into a `FormModel`: per piece its collision boxes, exact mass
-properties, body frame and contact stiffness, and the snug fit's friction
-patches (sim/fit.py) on the faces the geometry keeps pressed. Lengths are in
-millimetres (the engine's unit, see sim/world.py) unless a name says `_vox`,
-masses in kg, forces in mN (kg*mm/s^2), stiffnesses in N/m (= mN/mm).
+turns one form into a `FormModel`: per piece its voxel boxes, exact mass
+properties and convex-hull corners, and the face groups between pieces
+(dissect.core.faces), with the snug fit's friction on the clamped ones.
+Lengths are in millimetres (the engine's unit, see sim/engine.py) unless a
+name says `_vox`, masses in kg, forces in mN (kg*mm/s^2).
 """
 
 from __future__ import annotations
@@ -15,17 +15,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .fit import FitPads, build_fit, pad_force_mn  # noqa: F401 - pad_force_mn is part of the model API
-from .geometry import (
-    MassProperties,
-    Pad,
-    confined,
-    face_windows,
-    fit_pads,
-    mass_properties,
-    merge_boxes,
-    touching_pairs,
-)
+from dissect.core.faces import FaceGroups, face_groups, hull_corners
+from .geometry import MassProperties, mass_properties, merge_boxes
 
 # PLA-on-PLA static friction of FDM prints: 0.12-0.38 depending on how the
 # filament lines of the two faces cross (Santana, Lino Alves, Sabino Netto,
@@ -41,32 +32,16 @@ class SimParams:
 
     friction: float = DEFAULT_FRICTION  # Coulomb coefficient of every contact pair
     density_g_cm3: float = PLA_DENSITY_G_CM3
-    restitution: float = 0.2  # piece-floor; piece-piece is its square
-    fit_pressure_kpa: float = 30.0  # snug-fit contact pressure on confined faces (docs/sim.md)
-    clearance_vox: float = 0.01  # gap between the boxes of touching pieces
-    pad_max_side: int = 2  # a fit pad covers at most 2 x 2 shared faces
-    # The fit's friction patches (sim/fit.py) let go when a pad opens along its
-    # normal (voxels) or the two pieces turn against each other (degrees):
-    # from the first value on they press less, from the second on not at all.
+    restitution: float = 0.2  # of a piece landing on the hard floor or the table
+    fit_pressure_kpa: float = 30.0  # snug-fit contact pressure on clamped faces (docs/sim.md)
+    # The fit's friction lets go when a group of faces opens along its normal
+    # (voxels) or the two pieces turn against each other (degrees): from the
+    # first value on it holds less, from the second on not at all.
     fit_release_vox: tuple = (0.05, 0.15)
     fit_release_deg: tuple = (5.0, 10.0)
-    fit_window_vox: int = 2  # how far a pad's overlap with the other piece is tracked
-    # Each step the patches apply this fraction of the deadbeat correction
-    # (1 = all of it; with Bullet's own contact friction acting on the same
-    # motion in the same step, 1 overshoots and keeps pieces jittering), and
-    # a sticking patch's rest position creeps after the pieces with this time
-    # constant (relaxes stresses locked in by settling; docs/sim.md).
-    fit_gain: float = 0.5
-    fit_creep_s: float = 0.2
-    fit_creep_below: float = 0.1  # ... while it carries less than this fraction of its limit
-    # Contacts are spring-dampers: a piece of mass m has stiffness m*omega^2
-    # per contact point (docs/sim.md, "stiffness").
-    contact_omega_rad_s: float = 1000.0
-    contact_damping_ratio: float = 0.5
-    hard_floor_damping_n_s_per_m: float = 2000.0  # per point: a 0.3 kg landing stops in ~1 ms
     time_step_s: float = 1.0 / 1000.0
-    solver_iterations: int = 30
-    solver_residual: float = 1e-7  # (mm/s)^2: stop iterating below this squared velocity error
+    solver_iterations: int = 60  # sweeps per step at most (warm-started; most steps need few)
+    position_iterations: int = 10  # sweeps of the penetration pass
     # shake
     shake_hz: float = 5.0
     shake_amplitude_mm: float = 10.0
@@ -100,17 +75,14 @@ class SimParams:
 
 @dataclass
 class Body:
-    """One piece as a rigid body. The body frame is the principal frame:
-    origin at the centroid, axes the columns of `axes` (form frame)."""
+    """One piece as a rigid body. Its body frame has the form's axes and its
+    origin at the centroid."""
 
     pid: int
     voxels: np.ndarray  # (n, 3) form voxel coordinates
     boxes: np.ndarray  # (m, 2, 3) int, form voxel coordinates [lo, hi)
     mass: MassProperties
-    axes: np.ndarray  # (3, 3) proper rotation, principal axes as columns
-    inertia_diag: np.ndarray  # (3,) kg*mm^2 about the principal axes
-    stiffness: float  # contact stiffness per contact point, N/m
-    damping: float  # contact damping per contact point, N s/m
+    corners: np.ndarray  # (k, 3) voxel coordinates of its convex-hull corners
 
 
 @dataclass
@@ -120,9 +92,7 @@ class FormModel:
     labels: np.ndarray
     bodies: list[Body]
     params: SimParams
-    pads: list[Pad]  # every patch of shared faces
-    confined: np.ndarray  # (len(pads),) bool: the fit keeps it pressed
-    fit: FitPads | None  # the confined pads as friction patches (None: no fit)
+    groups: FaceGroups  # the faces between pieces (dissect.core.faces)
 
     @property
     def ids(self) -> list[int]:
@@ -139,66 +109,38 @@ class FormModel:
         """Id of the piece with the most voxels (smallest id on ties): the one a hand holds."""
         return max(self.bodies, key=lambda b: (len(b.voxels), -b.pid)).pid
 
+    def fit_limits_mn(self) -> np.ndarray:
+        """(groups,) mu * p * area of every clamped group, 0 for the others (mN)."""
+        p = self.params
+        g = self.groups
+        area = g.faces * np.where(g.clamped, 1.0, 0.0)
+        return p.friction * pad_force_mn(area, self.voxel_mm, p.fit_pressure_kpa)
+
     def fit_summary(self) -> dict:
-        """Pads, confined pads and their area (voxel faces), for the report."""
-        area = float(sum(p.area for p, c in zip(self.pads, self.confined) if c))
+        """Face groups, clamped groups and their area (voxel faces), for the report."""
+        g = self.groups
         return {
-            "pads": len(self.pads),
-            "confined_pads": int(np.count_nonzero(self.confined)),
-            "confined_area_faces": area,
+            "face_groups": len(g),
+            "clamped_groups": int(np.count_nonzero(g.clamped)),
+            "clamped_area_faces": float(g.faces[g.clamped].sum()),
         }
 
 
-def principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eigen-decomposition of a symmetric inertia tensor as a proper rotation
-    (columns = axes, determinant +1, deterministic signs) and the diagonal."""
-    w, v = np.linalg.eigh(inertia)
-    for i in range(3):
-        j = int(np.argmax(np.abs(v[:, i])))
-        if v[j, i] < 0:
-            v[:, i] = -v[:, i]
-    if np.linalg.det(v) < 0:
-        v[:, 2] = -v[:, 2]
-    return v, w
-
-
-def _contact_params(mass: float, params: SimParams) -> tuple[float, float]:
-    """(stiffness N/m, damping N s/m) per contact point of a piece: m * omega^2,
-    the same contact time scale for every piece, and about half of critical
-    damping (Bullet puts two pieces' stiffnesses in series and adds dampings)."""
-    k = mass * params.contact_omega_rad_s**2
-    c = params.contact_damping_ratio * np.sqrt(2.0 * k * mass)
-    return float(k), float(c)
+def pad_force_mn(area_faces, voxel_mm: float, pressure_kpa: float):
+    """Force on `area_faces` voxel faces at `pressure_kpa`: kPa x mm^2 = mN."""
+    return pressure_kpa * np.asarray(area_faces, float) * voxel_mm**2
 
 
 def build_form(puzzle, k: int, params: SimParams, voxel_mm: float | None = None) -> FormModel:
-    """The bodies of form k of `puzzle` (a solver.puzzle.Puzzle) and its fit."""
+    """The bodies of form k of `puzzle` (a dissect.core.puzzle.Puzzle) and its face groups."""
     form = puzzle.forms[k]
     vmm = float(voxel_mm or puzzle.voxel_size_mm)
-    labels = form.labels
+    labels = np.asarray(form.labels)
     ids = sorted(set(np.unique(labels).tolist()) - {0})
     bodies = []
     for pid in ids:
         vox = np.argwhere(labels == pid)
         mp = mass_properties(vox, vmm, params.density_g_cm3)
-        axes, diag = principal_axes(mp.inertia_kg_mm2)
-        stiff, damp = _contact_params(mp.mass_kg, params)
-        bodies.append(Body(pid, vox, merge_boxes(vox), mp, axes, diag, stiff, damp))
-    pads = fit_pads(labels, max_side=params.pad_max_side)
-    conf = confined(labels, pads)
-    fit = None
-    if params.fit_pressure_kpa > 0 and params.friction > 0 and conf.any():
-        kept = [p for p, c in zip(pads, conf) if c]
-        held = max(
-            range(len(bodies)), key=lambda i: (len(bodies[i].voxels), -bodies[i].pid)
-        )  # FormModel.largest
-        fit = build_fit(
-            bodies,
-            kept,
-            face_windows(labels, kept, params.fit_window_vox),
-            params,
-            vmm,
-            held,
-            touching_pairs(labels),
-        )
-    return FormModel(form.name, vmm, labels, bodies, params, pads, conf, fit)
+        boxes = merge_boxes(vox)
+        bodies.append(Body(pid, vox, boxes, mp, hull_corners(boxes)))
+    return FormModel(form.name, vmm, labels, bodies, params, face_groups(labels, ids))

@@ -14,17 +14,21 @@ from dissect.core.errors import InputError
 from dissect.core.hold import hold_g, weakest_sets
 
 from . import scenarios
+from .loads import static_report
 from .model import SimParams, build_form
 from .verdict import judge, relative_motion
 
 TEST_FAMILIES = ("shake", "drop")
+CHECKS = ("dynamic", "static")  # the engine's tests, the static equilibrium check
 
 
 def _round(x: float, nd: int = 4) -> float:
     return float(round(float(x), nd))
 
 
-def check_request(puzzle, forms, tests, params: SimParams) -> tuple[list[int], tuple[str, ...]]:
+def check_request(
+    puzzle, forms, tests, params: SimParams, checks=CHECKS
+) -> tuple[list[int], tuple[str, ...]]:
     """Validate the request; returns (form indices, test families). InputError on nonsense."""
     names = [f.name for f in puzzle.forms]
     if forms is None or forms == "all" or forms == ["all"]:
@@ -42,8 +46,13 @@ def check_request(puzzle, forms, tests, params: SimParams) -> tuple[list[int], t
         raise InputError(
             f"`tests` must name some of {','.join(TEST_FAMILIES)}, got {','.join(tests) or 'nothing'}"
         )
+    bad = [c for c in checks if c not in CHECKS]
+    if bad or not checks:
+        raise InputError(
+            f"`checks` must name some of {','.join(CHECKS)}, got {','.join(checks) or 'nothing'}"
+        )
     p = params
-    checks = [
+    ranges = [
         (
             p.friction >= 0 and p.friction <= 2,
             f"friction must be between 0 and 2, got {p.friction}",
@@ -64,7 +73,7 @@ def check_request(puzzle, forms, tests, params: SimParams) -> tuple[list[int], t
         (0 < p.time_step_s <= 0.002, f"time step must be in (0, 0.002] s, got {p.time_step_s}"),
         (p.tol_voxels > 0 and p.tol_degrees > 0, "tolerances must be positive"),
     ]
-    for ok, msg in checks:
+    for ok, msg in ranges:
         if not ok:
             raise InputError(msg)
     return idx, tests
@@ -114,6 +123,7 @@ def simulate(
     voxel_size_mm=None,
     seed=0,
     strict: bool = False,
+    checks=CHECKS,
     progress=None,
     out_dir=None,
     render: bool = True,
@@ -127,15 +137,20 @@ def simulate(
     largest piece and on a table, along x, y, z) and "drop" (onto a soft and
     a hard floor, `params.drops` orientations from `seed`). voxel_size_mm
     overrides the puzzle's. strict: hard-floor drops count toward steady.
+    checks: "dynamic" (the engine's tests) and/or "static" (the static
+    equilibrium check of the same loads, dissect.core.statics); a form is
+    steady when every check that ran finds it steady.
     progress(done, total, note) is called after each test. out_dir: also
     write sim.json and pictures of the worst test there (the caller stages
     the directory)."""
     params = params or SimParams()
     if voxel_size_mm is not None and not (float(voxel_size_mm) > 0):
         raise InputError(f"voxel size must be a positive number of mm, got {voxel_size_mm}")
-    idx, tests = check_request(puzzle, forms, tests, params)
-    specs = scenarios.test_specs(tests, params.drops, int(seed))
-    total = len(idx) * len(specs)
+    checks = tuple(checks)
+    idx, tests = check_request(puzzle, forms, tests, params, checks)
+    dynamic = "dynamic" in checks
+    specs = scenarios.test_specs(tests, params.drops, int(seed)) if dynamic else []
+    total = len(idx) * (len(specs) + ("static" in checks))
     done = 0
     report_forms = []
     worst = None  # (displacement, form index, spec, model, record)
@@ -154,28 +169,48 @@ def simulate(
                 progress(done, total, f"{model.name} {spec.name}")
         main = [r for r in records if not r["test"].startswith("drop-hard")]
         hard = [r for r in records if r["test"].startswith("drop-hard")]
+        dyn_steady = None
+        if dynamic:
+            dyn_steady = all(r["pass"] for r in main) and (
+                not strict or all(r["pass"] for r in hard)
+            )
+        static = None
+        if "static" in checks:
+            static = static_report(model, tests)
+            done += 1
+            if progress:
+                progress(done, total, f"{model.name} static check")
+        verdicts = [v for v in (dyn_steady, static and static["steady"]) if v is not None]
         fr = {
             "name": model.name,
-            "steady": all(r["pass"] for r in main) and (not strict or all(r["pass"] for r in hard)),
+            "steady": all(verdicts),
+            "dynamic_steady": dyn_steady,
+            "static_steady": static["steady"] if static else None,
             "hard_floor_steady": all(r["pass"] for r in hard) if hard else None,
             "pieces": len(model.bodies),
             "held_piece": model.largest(),
             "mass_g": _round(model.total_mass * 1000, 2),
             "fit": {
-                "pads": fit["pads"],
-                "confined_pads": fit["confined_pads"],
-                "confined_area_faces": _round(fit["confined_area_faces"], 2),
+                "face_groups": fit["face_groups"],
+                "clamped_groups": fit["clamped_groups"],
+                "clamped_area_faces": _round(fit["clamped_area_faces"], 2),
             },
             "hold": hold_report(model.labels, model.voxel_mm, params),
-            "failures": [failure_line(r) for r in records if not r["pass"]],
+            "failures": [failure_line(r) for r in records if not r["pass"]]
+            + (
+                [static_failure_line(t) for t in static["tests"] if not t["pass"]] if static else []
+            ),
             "tests": records,
         }
+        if static:
+            fr["static"] = static
         report_forms.append(fr)
     hard_flags = [
         f["hard_floor_steady"] for f in report_forms if f["hard_floor_steady"] is not None
     ]
     report = {
         "steady": all(f["steady"] for f in report_forms),
+        "checks": list(checks),
         "hard_floor_steady": all(hard_flags) if hard_flags else None,
         "strict": bool(strict),
         "forms": report_forms,
@@ -197,6 +232,13 @@ def simulate(
             report["pictures"] = write_worst(out_dir, worst[3], worst[2], caption)
         write_json_atomic(out_dir / "sim.json", report)
     return report
+
+
+def static_failure_line(t: dict) -> str:
+    return (
+        f"static {t['test']}: holds {t['capacity_g']:.2f} g along the load of "
+        f"{t['load_size_g']:.2f} g ({t['support']})"
+    )
 
 
 def hold_report(labels, voxel_mm: float, params: SimParams) -> dict | None:
@@ -242,7 +284,6 @@ def _parameters(p: SimParams, puzzle, voxel_size_mm, seed, tests) -> dict:
         "tolerance_deg": p.tol_degrees,
         "time_step_s": p.time_step_s,
         "solver_iterations": p.solver_iterations,
-        "clearance_voxels": p.clearance_vox,
         "blanket": {
             "stiffness_pa_per_m": p.blanket_stiffness_pa_per_m,
             "damping_pa_s_per_m": p.blanket_damping_pa_s_per_m,
@@ -250,6 +291,5 @@ def _parameters(p: SimParams, puzzle, voxel_size_mm, seed, tests) -> dict:
             "sheet_mass_ratio": p.blanket_sheet_mass_ratio,
             "thickness_mm": p.blanket_thickness_mm,
         },
-        "hard_floor_damping_n_s_per_m": p.hard_floor_damping_n_s_per_m,
     }
     return d

@@ -1,6 +1,6 @@
 """The tests a form goes through: shaken in the hand, shaken on a table, dropped.
 
-Every test builds a fresh engine world (sim/world.py), so tests are
+Every test builds a fresh world (sim/world.py, on sim/engine.py), so tests are
 independent and each is reproducible on its own. A test returns its final
 piece poses, when it stopped and why, and (when asked) frames for pictures.
 
@@ -25,6 +25,7 @@ BROKEN_EVERY = 100  # ... and while it lasts (only "broken" can stop a test then
 PRE_S = 0.05  # still time before the shaking starts
 REST_S = 0.1  # how long the verdict must hold still to count as at rest
 REST_VOXELS = 0.01  # ... within this much
+DROP_START_MM = 0.5  # a drop starts this far above the floor, at the speed of the fall
 
 
 @dataclass
@@ -160,10 +161,9 @@ def run_shake(
             bid = w.hold(model.largest())
             extra = None
         else:
-            half_gap = p.clearance_vox / 2 * model.voxel_mm
             size = 4 * float(np.ptp(corners(model)[:, :2], axis=0).max()) * model.voxel_mm
             bid = w.add_table(size, 0.0)
-            w.add_pieces(R, placement(model, R, -half_gap))  # the inset boxes rest on z = 0
+            w.add_pieces(R, placement(model, R, 0.0))  # resting on the table top at z = 0
             extra = lambda: w.body_pose(bid)  # noqa: E731 - the table, for pictures
         home, orn = w.body_pose(bid)
         orn_q = w.quat(bid)
@@ -202,8 +202,8 @@ def run_drop(
             w.add_soft_floor(footprint_mm2(model))
         else:
             w.add_hard_floor()
-        w.add_pieces(R, placement(model, R, 0.5))
-        w.set_velocity([0.0, 0.0, -float(np.sqrt(2 * G_MM_S2 * max(h_mm - 0.5, 0.0)))])
+        w.add_pieces(R, placement(model, R, DROP_START_MM))
+        w.set_velocity([0.0, 0.0, -float(np.sqrt(2 * G_MM_S2 * max(h_mm - DROP_START_MM, 0.0)))])
         run = _Run(w, model, record)
         n = int(round(p.drop_settle_s / w.dt))
         reason = "done"

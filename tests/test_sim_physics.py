@@ -52,7 +52,7 @@ def test_nested_cups_are_steady(cups_report):
         assert f["held_piece"] == 3  # the outer cup, the largest piece
         soft = [t for t in f["tests"] if not t["test"].startswith("drop-hard")]
         assert max(t["max_displacement_voxels"] for t in soft) < 0.2
-        assert f["fit"]["confined_pads"] > 0
+        assert f["fit"]["clamped_groups"] > 0
         # the weak link the report names: the inner pair slides out along its
         # free direction, held by 80 clamped faces for its 80 voxels (docs/sim.md)
         h = f["hold"]
@@ -102,7 +102,7 @@ def test_controls_are_not_steady():
     assert (
         simulate(cases["slabs"], tests=("shake",), params=FAST.but(shake_seconds=0.2))["forms"][0][
             "fit"
-        ]["confined_pads"]
+        ]["clamped_groups"]
         == 0
     )
 
@@ -126,17 +126,15 @@ def _peg_pull(model, force_mn, hold_steps=200, release_steps=100, ramp_steps=20)
     then released): (largest slide while pulled, slide at the end), voxels."""
     with World(model) as w:
         w.add_pieces(np.eye(3), np.zeros(3))
-        w.pb.setGravity(0, 0, 0, physicsClientId=w.c)
+        w.gravity = 0.0
         bid = w.hold(1)
         home, orn = w.body_pose(bid)[0], w.quat(bid)
-        peg = w.bodies[2]
         x0 = w.piece_poses()[2][1][0]
         peak = 0.0
         for i in range(hold_steps + release_steps):
             w.drive(home, [0, 0, 0], orn)
             f = force_mn * min(1.0, (i + 1) / ramp_steps) if i < hold_steps else 0.0
-            pos = w.pb.getBasePositionAndOrientation(peg, physicsClientId=w.c)[0]
-            w.pb.applyExternalForce(peg, -1, [f, 0, 0], pos, w.pb.WORLD_FRAME, physicsClientId=w.c)
+            w.apply_force(2, [f, 0, 0])
             w.step()
             if i < hold_steps:
                 peak = max(peak, (w.piece_poses()[2][1][0] - x0) / 10.0)
@@ -153,7 +151,10 @@ def test_fit_holds_a_peg_up_to_mu_times_pressure_times_area():
     puz = from_label_grids([g], ["peg"], voxel_size_mm=10.0)
     model = build_form(puz, 0, SimParams(fit_pressure_kpa=20.0, friction=0.25))
     fit = model.fit_summary()
-    assert fit["confined_area_faces"] == 12.0 and fit["pads"] == 9 and fit["confined_pads"] == 8
+    # 4 clamped groups (the tube's walls around the peg, 3 faces each); the back wall is not clamped
+    assert (
+        fit["clamped_area_faces"] == 12.0 and fit["face_groups"] == 5 and fit["clamped_groups"] == 4
+    )
     limit = 0.25 * 20.0 * 12 * 10.0**2  # mu * kPa * mm^2 = mN
     peak, end = _peg_pull(model, 0.9 * limit)
     assert peak < 0.4 and abs(end) < 0.1  # voxels: an elastic stretch, no slip to speak of
