@@ -70,10 +70,17 @@ PAIRS = {
 
 
 def run_one(
-    report, name: str, seed: int, time_limit: float, method: str = "plan", keep: str | None = None
+    report,
+    name: str,
+    seed: int,
+    time_limit: float,
+    method: str = "plan",
+    keep: str | None = None,
+    sim: bool = True,
 ) -> dict:
     """One (pair, seed) run, as a task of dissect.core.workers (report: its progress).
-    With `keep`, the puzzle and its sim.json are kept in keep/PAIR-sSEED/."""
+    With `keep`, the puzzle and its sim.json are kept in keep/PAIR-sSEED/;
+    without `sim`, the puzzle is not simulated (bench/judge_bench.py judges kept puzzles)."""
     sys.path.insert(0, str(ROOT))
     from dissect.core.puzzle import save
     from dissect.solver.design.designer import design_models
@@ -116,6 +123,8 @@ def run_one(
                     [sys.executable, str(REFERENCE), str(p)], capture_output=True, text=True
                 )
                 row["reference_valid"] = ref.returncode == 0
+            if not sim:
+                return row
             t = time.perf_counter()
             cmd = [sys.executable, "-m", "dissect", "sim", str(p), "--json"]
             sim = subprocess.run(
@@ -142,6 +151,7 @@ def run_all(
     json_path=None,
     reused=None,
     keep_dir=None,
+    sim: bool = True,
 ) -> list[dict]:
     """Every (pair, seed) on the workers of dissect.core.workers (the pool of the
     seed portfolio: local processes, or Ray tasks with --cluster). Each row is
@@ -154,7 +164,7 @@ def run_all(
     rows = {}
     with open_pool(workers, cluster, task_timeout=time_limit * 1.5 + 120) as pool:
         for j in jobs:
-            pool.submit(j, run_one, j[0], j[1], time_limit, method, keep_dir)
+            pool.submit(j, run_one, j[0], j[1], time_limit, method, keep_dir, sim)
         while pool.pending():
             for kind, key, value in pool.events(1.0):
                 if kind == "done":
@@ -325,6 +335,11 @@ def main():
         "--keep", metavar="DIR", help="keep each puzzle.json and sim.json in DIR/PAIR-sSEED/"
     )
     ap.add_argument(
+        "--no-sim",
+        action="store_true",
+        help="do not simulate the puzzles (bench/judge_bench.py judges the kept ones)",
+    )
+    ap.add_argument(
         "--resume",
         metavar="FILE",
         help="reuse the rows of an earlier --json run (same method) and run only the missing (pair, seed)s",
@@ -361,6 +376,7 @@ def main():
             json_path=a.json,
             reused=old,
             keep_dir=a.keep,
+            sim=not a.no_sim,
         )
         rows = [old[j] for j in jobs if j in old] + new
         rows.sort(key=lambda r: (list(PAIRS).index(r["pair"]), r["seed"]))

@@ -16,28 +16,11 @@ import os
 import platform
 import time
 
-import numpy as np
-
 from dissect.core import samples
 from dissect.core.puzzle import load
 from dissect.core.verify import verify
 from dissect.sim.model import SimParams
 from dissect.sim.runner import simulate
-
-
-def compartment_box(ny: int = 2, nz: int = 2, nx: int = 2) -> np.ndarray:
-    """Piece 1 is a box with ny*nz tubes open at +x (walls 1 voxel), each
-    holding nx nested-cups modules (samples.nested_cups_grid, 3 pieces each)."""
-    cup = samples.nested_cups_grid()
-    g = np.ones((1 + 6 * nx, 1 + 7 * ny, 1 + 7 * nz), np.int32)
-    pid = 2
-    for iy in range(ny):
-        for iz in range(nz):
-            for ix in range(nx):
-                x0, y0, z0 = 1 + 6 * ix, 1 + 7 * iy, 1 + 7 * iz
-                g[x0 : x0 + 6, y0 : y0 + 6, z0 : z0 + 6] = cup + (pid - 1)
-                pid += 3
-    return g
 
 
 def main():
@@ -52,7 +35,7 @@ def main():
         puz = load(a.puzzle)
         what = a.puzzle
     else:
-        g = compartment_box()
+        g = samples.compartment_box_grid()
         puz = samples.make_puzzle(g, samples.greedy_order(g), "compartments")
         rep = verify(puz)
         assert rep["valid"], rep["reasons"][:3]

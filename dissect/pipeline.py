@@ -147,6 +147,7 @@ def _stages(
     watch,
 ):
     """Run the stages into the folder `out` (named `shown` in messages)."""
+    from dissect.core import steadiness
     from dissect.core.io import replaced_dir, write_json_atomic
     from dissect.core.verify import verify
     from dissect.fab.pipeline import run_fab
@@ -234,6 +235,9 @@ def _stages(
 
     res.sim = timed("sim", run_sim)
     bar.close()
+    if res.report is not None:  # report.json says what the sim measured
+        res.report["steadiness"] = steadiness.summary(res.sim)
+        write_json_atomic(out / "report.json", res.report)
     if not res.sim["steady"]:
         bad = [f for f in res.sim["forms"] if not f["steady"]]
         what = "; ".join(f"{f['name']}: {(f.get('failures') or ['not steady'])[0]}" for f in bad)

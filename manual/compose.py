@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import re
 
+from dissect.core import steadiness
 from dissect.render.draw import piece_color
 
 from .document import (
@@ -70,6 +71,11 @@ def _ids(xs) -> str:
     return ", ".join(str(x) for x in xs) if xs else "none"
 
 
+def _g(v: float) -> str:
+    """A load the static check held, in g: 1000 is its cap (held by the geometry)."""
+    return "1000+" if v >= 1000 else (f"{v:.0f}" if v >= 100 else f"{v:.1f}")
+
+
 def _mm(v: float) -> str:
     return f"{v:.1f}".rstrip("0").rstrip(".")
 
@@ -97,8 +103,39 @@ def _sequence_text(form) -> str:
 # ----------------------------------------------------------------- pages
 
 
+def _steadiness_paras(puzzle, report: dict, sim: SimInfo | None) -> list:
+    """What was measured about each form's steadiness (dissect.core.steadiness):
+    never a claim that no check made."""
+    gi = report.get("valid") and all(f["generalized_interlocking"] for f in report["forms"])
+    lead = (
+        "Every form is generalized interlocking (each group of pieces can slide out along at "
+        "most one direction): no glue, no pins."
+        if gi
+        else "The checker does not find every form generalized interlocking (see Check)."
+    )
+    if sim is None:
+        return [
+            Para(
+                f"{lead} Whether each form holds together was not checked: run `dissect sim` "
+                "and make the manual with --sim to add its verdicts.",
+                "lead",
+            )
+        ]
+    summ = steadiness.summary(sim.report)
+    paras = [Para(lead, "lead")]
+    for fs in summ["forms"]:
+        paras.append(Para(steadiness.sentence(fs), "done" if fs.get("steady") else "warn"))
+    return paras
+
+
 def _cover(
-    puzzle, title: str, cover_images: list[str], cover_aspect: float, fab: FabInfo | None
+    puzzle,
+    title: str,
+    cover_images: list[str],
+    cover_aspect: float,
+    fab: FabInfo | None,
+    report: dict | None = None,
+    sim: SimInfo | None = None,
 ) -> Page:
     vs = puzzle.voxel_size_mm
     figs = []
@@ -129,9 +166,10 @@ def _cover(
                 if len(puzzle.forms) > 1
                 else f"\u201c{puzzle.forms[0].name}\u201d"
             )
-            + ". Each assembled form holds together by its shape alone: no glue, no pins.",
+            + ".",
             "lead",
         ),
+        *_steadiness_paras(puzzle, report or {"valid": False, "forms": []}, sim),
         Figures(figs, columns=2),
         Facts(facts),
     ]
@@ -398,12 +436,55 @@ def _check_page(puzzle, report: dict, sim: SimInfo | None, warnings: list[str]) 
         )
     else:
         word = {True: "steady", False: "NOT steady", None: "not known"}[sim.steady]
+        checks = sim.report.get("checks", ["dynamic"])
+        names = {"dynamic": "the physics simulation", "static": "the static equilibrium check"}
         blocks.append(
             Para(
-                f"Steadiness in the physics simulation (`dissect sim`): {word}.",
+                f"Steadiness by {' and '.join(names.get(c, c) for c in checks)} "
+                f"(`dissect sim`): {word}.",
                 "done" if sim.steady else ("warn" if sim.steady is False else "body"),
             )
         )
+        srows = []
+        for f in sim.report.get("forms") or []:
+            st = f.get("static") if isinstance(f, dict) else None
+            if not st:
+                continue
+            hand = st.get("hand_g") or {}
+            land = st.get("landing_g") or {}
+            held = sum(bool(t.get("pass")) for t in st.get("tests") or [])
+            srows.append(
+                [
+                    str(f.get("name")),
+                    _yes(st.get("steady")),
+                    f"{held}/{len(st.get('tests') or [])}",
+                    " ".join(f"{d} {_g(g)}" for d, g in hand.items()),
+                    " ".join(f"{d} {_g(g)}" for d, g in land.items()),
+                ]
+            )
+        if srows:
+            blocks.append(
+                Table(
+                    [
+                        "Form",
+                        "Statically steady",
+                        "Loads held",
+                        "Held in the hand (g, per direction)",
+                        "Held landing on each side (g)",
+                    ],
+                    srows,
+                    [1.6, 1.4, 1.2, 3.4, 3.4],
+                )
+            )
+            blocks.append(
+                Para(
+                    "The static check asks whether contact forces on the pieces' shared faces "
+                    "(compressive, with the snug fit's friction on clamped faces and Coulomb "
+                    "friction on the floor) can balance each test's largest load; 1000+ g means "
+                    "the geometry alone holds it (docs/sim.md).",
+                    "note",
+                )
+            )
         rows = []
         for f in sim.forms:
             if not f.tests:
@@ -468,7 +549,7 @@ def compose(
 ) -> Document:
     """`images`: {"cover": [src per form], "cover_aspect", "parts": {id: src}, "part_aspect",
     "steps": [[shot dict per move] per section]} with shot dicts holding src, aspect, view, blocked."""
-    pages = [_cover(puzzle, title, images["cover"], images["cover_aspect"], fab)]
+    pages = [_cover(puzzle, title, images["cover"], images["cover_aspect"], fab, report, sim)]
     pages += _parts_pages(puzzle, images["parts"], images["part_aspect"], fab)
     for si, sec in enumerate(sections):
         for move, shot in zip(sec.moves, images["steps"][si]):

@@ -224,6 +224,9 @@ class SimInfo:
     steady: bool | None
     forms: list[SimForm]
     parameters: dict = field(default_factory=dict)  # scalar parameters only
+    report: dict = field(
+        default_factory=dict
+    )  # the report as read (dissect.core.steadiness reads it)
 
 
 def read_sim(report) -> SimInfo:
@@ -272,4 +275,4 @@ def read_sim(report) -> SimInfo:
         for k, v in _dict(data.get("parameters")).items()
         if isinstance(v, (int, float, str, bool))
     }
-    return SimInfo(source, steady, forms, params)
+    return SimInfo(source, steady, forms, params, data)

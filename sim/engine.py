@@ -326,17 +326,23 @@ def step(
             nv[c] = Ra[c, ax]
         m0 = m
         for p in range(point_start[g], point_start[g + 1]):
-            Pa = x[a] + Ra @ (point_mm[p] - cent[a])
-            Pb = x[b] + Rb @ (point_mm[p] - cent[b])
-            gap = nv[0] * (Pb[0] - Pa[0]) + nv[1] * (Pb[1] - Pa[1]) + nv[2] * (Pb[2] - Pa[2])
+            gap = 0.0
+            for c in range(3):
+                da = point_mm[p, 0] - cent[a, 0]
+                db = point_mm[p, 0] - cent[b, 0]
+                pa_c = x[a, c] + Ra[c, 0] * da
+                pb_c = x[b, c] + Rb[c, 0] * db
+                for e in range(1, 3):
+                    pa_c += Ra[c, e] * (point_mm[p, e] - cent[a, e])
+                    pb_c += Rb[c, e] * (point_mm[p, e] - cent[b, e])
+                ra_[c] = pa_c - x[a, c]
+                rb_[c] = pa_c - x[b, c]
+                gap += nv[c] * (pb_c - pa_c)
             if gap > SPECULATIVE_VOX * voxel_mm or not _supported(
                 point_vox[p, t1i] - ou - s1, point_vox[p, t2i] - ov - s2, off, wu, wv, win
             ):
                 lam_n[p] = 0.0
                 continue
-            for c in range(3):
-                ra_[c] = Pa[c] - x[a, c]
-                rb_[c] = Pa[c] - x[b, c]
             kk = _set_row(R, m, a, b, ra_, rb_, nv, Iinv, im3, dn, daa, dab, dia, dib)
             r_a[m], r_b[m] = a, b
             rk[m] = 1.0 / kk if kk > 0 else 0.0

@@ -5,15 +5,15 @@ support and the largest load the test puts on the pieces, held still
 (`dissect.core.statics` decides whether contact forces can balance it). Loads
 are inertial accelerations of every piece in g, gravity (0, 0, -1) included:
 
-* `shake-held-{x,y,z}`: the largest piece held; gravity plus the shake's
-  peak acceleration (2 pi f)^2 A (1.01 g at 5 Hz, 10 mm) along +axis and
-  along -axis.
-* `shake-table-{x,y,z}`: the form on a floor below it; gravity plus the
+* `shake-held-{x,y,z}{+,-}`: the largest piece held; gravity plus the
+  shake's peak acceleration (2 pi f)^2 A (1.01 g at 5 Hz, 10 mm) along +axis
+  or along -axis.
+* `shake-table-{x,y,z}{+,-}`: the form on a floor below it; gravity plus the
   table's peak acceleration, horizontally no more than friction lets the
   table pass on (mu g: beyond that the whole form slides on the table), and
   vertically only downwards (when the table drops faster than 1 g the form
   is in free flight and nothing loads its pieces).
-* `drop-{+x,...,-z}`: the form landing on the blanket with the side facing
+* `drop-{x,y,z}{+,-}`: the form landing on the blanket with the side facing
   that direction first: on a floor normal to it, gravity plus the blanket's
   peak deceleration along it (`blanket_peak_g`). The dynamic drops land in
   random orientations; the static check takes the six flat landings.
@@ -72,7 +72,7 @@ def static_loads(model: FormModel, tests) -> list[Load]:
             for sign in (1, -1):
                 v = np.array([0.0, 0.0, -1.0])
                 v[ax] += sign * a
-                loads.append(Load(f"shake-held-{name}", "hand", tuple(v)))
+                loads.append(Load(f"shake-held-{name}{'+' if sign > 0 else '-'}", "hand", tuple(v)))
         h = min(a, p.friction)
         for ax, name in enumerate(AXES):
             for sign in (1, -1):
@@ -80,13 +80,15 @@ def static_loads(model: FormModel, tests) -> list[Load]:
                 v[ax] += sign * (h if ax < 2 else a)
                 if v[2] >= 0:  # free flight: no load on the pieces
                     continue
-                loads.append(Load(f"shake-table-{name}", "-z", tuple(v)))
+                loads.append(
+                    Load(f"shake-table-{name}{'+' if sign > 0 else '-'}", "table", tuple(v))
+                )
     if "drop" in tests:
         peak = blanket_peak_g(model.total_mass, footprint_mm2(model), p) + 1.0
         for d, name in enumerate(("+x", "-x", "+y", "-y", "+z", "-z")):
             v = np.zeros(3)
             v[d // 2] = peak if d % 2 == 0 else -peak
-            loads.append(Load(f"drop-{name}", name, tuple(v)))
+            loads.append(Load(f"drop-{name[1]}{name[0]}", name, tuple(v)))
     return loads
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from dissect.core.faces import FaceGroups, face_groups, hull_corners
+
 from .geometry import MassProperties, mass_properties, merge_boxes
 
 # PLA-on-PLA static friction of FDM prints: 0.12-0.38 depending on how the

@@ -235,9 +235,12 @@ def simulate(
 
 
 def static_failure_line(t: dict) -> str:
+    where = {"hand": "in the hand", "table": "on the table"}.get(
+        t["support"], f"landing on its {t['support']} side"
+    )
     return (
-        f"static {t['test']}: holds {t['capacity_g']:.2f} g along the load of "
-        f"{t['load_size_g']:.2f} g ({t['support']})"
+        f"static {t['test']}: {where}, contact forces balance {t['capacity_g']:.2f} g along "
+        f"a load of {t['load_size_g']:.2f} g"
     )
 
 

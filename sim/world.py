@@ -147,9 +147,8 @@ class World:
             self.plane[1:4] = vel
         else:
             i = self.driven
-            R = matrix_from_quat(orn)
-            xyzw = quat_from_matrix(R)
-            self.q[i] = [xyzw[3], xyzw[0], xyzw[1], xyzw[2]]
+            x, y, z, w = orn
+            self.q[i] = [w, x, y, z]
             self.x[i] = pos
             self.v[i] = vel
             self.w[i] = 0.0

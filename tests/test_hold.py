@@ -7,9 +7,9 @@ import pytest
 
 from dissect.core import samples
 from dissect.core.blocking import blocking_graphs
+from dissect.core.faces import face_groups
 from dissect.core.grid import DIR_NAMES
 from dissect.core.hold import clamped_faces, hold_g, weakest_sets
-from dissect.sim.geometry import confined, fit_pads
 
 PLA = dict(friction=0.25, fit_pressure_kpa=30.0, density_g_cm3=1.24)
 
@@ -42,18 +42,21 @@ def test_resting_pieces_are_held_by_nothing():
         assert weakest_sets(grid)[0].clamped_faces == 0
 
 
-def test_clamped_faces_are_the_confined_pads_of_the_sim():
+def test_clamped_faces_are_the_clamped_face_groups():
+    """The weakest fit and both steadiness checks read one clamp flag: the
+    face groups (dissect.core.faces) carry exactly hold.clamped_faces."""
     rng = np.random.default_rng(3)
     grids = [samples.nested_cups_grid(), samples.blocks_grid()]
     grids += [rng.integers(1, 5, size=(4, 4, 3)).astype(np.int32) for _ in range(5)]
     for g in grids:
-        pads = fit_pads(g)
+        ids = sorted(set(np.unique(g).tolist()) - {0})
+        fg = face_groups(g, ids)
         by_pair = {}
-        for p, c in zip(pads, confined(g, pads)):
-            if c:
-                k = (p.axis, min(p.owner, p.other), max(p.owner, p.other))
-                by_pair[k] = by_pair.get(k, 0) + p.area
-        assert clamped_faces(g) == pytest.approx(by_pair)
+        for k in np.flatnonzero(fg.clamped):
+            a, b = ids[fg.lo[k]], ids[fg.hi[k]]
+            key = (int(fg.axis[k]), min(a, b), max(a, b))
+            by_pair[key] = by_pair.get(key, 0) + int(fg.faces[k])
+        assert clamped_faces(g) == by_pair
 
 
 def _brute_force(g):

@@ -1,13 +1,13 @@
-"""sim geometry, mass properties, fit pads and the verdict: plain numpy, no engine."""
+"""sim geometry, mass properties, face groups and the verdict: plain numpy (and one engine helper)."""
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
 from dissect.core import samples
-from dissect.core.puzzle import from_label_grids
-from dissect.sim.fit import overlap_fraction, pad_force_mn
-from dissect.sim.geometry import confined, fit_pads, mass_properties, merge_boxes
+from dissect.core.faces import face_groups
+from dissect.sim.engine import _overlap
+from dissect.sim.geometry import mass_properties, merge_boxes
 from dissect.sim.model import SimParams, build_form
 from dissect.sim.scenarios import shake_offset
 from dissect.sim.verdict import judge, relative_motion
@@ -42,85 +42,88 @@ def test_mass_properties_of_a_cube():
     assert np.allclose(mp.inertia_kg_mm2, np.eye(3) * mp.mass_kg * a * a / 6)
 
 
-def test_pads_cover_every_shared_face_once():
-    g = samples.nested_cups_grid()
-    pads = fit_pads(g, max_side=2)
-    shared = sum(
-        ((g[:-1] > 0) & (g[1:] > 0) & (g[:-1] != g[1:])).sum()
-        for g in (g, g.transpose(1, 0, 2), g.transpose(2, 1, 0))
+def _shared(g):
+    return sum(
+        int(((h[:-1] > 0) & (h[1:] > 0) & (h[:-1] != h[1:])).sum())
+        for h in (g, g.transpose(1, 0, 2), g.transpose(2, 1, 0))
     )
-    assert sum(p.area for p in pads) == shared
-    assert all(p.owner < p.other for p in pads)
-    assert all((p.hi - p.lo).max() <= 2 and p.lo[p.axis] == p.hi[p.axis] for p in pads)
 
 
-def test_confined_pads_are_the_ones_the_geometry_clamps():
+def test_face_groups_cover_every_shared_face_once():
+    for g in (
+        samples.nested_cups_grid(),
+        samples.blocks_grid(),
+        samples.compartment_box_grid(1, 1, 1),
+    ):
+        ids = sorted(set(np.unique(g).tolist()) - {0})
+        fg = face_groups(g, ids)
+        assert fg.faces.sum() == _shared(g) == len(fg.face_uv)
+        for k in range(len(fg)):
+            ax, pl = fg.axis[k], fg.plane[k]
+            pts = fg.point[fg.point_start[k] : fg.point_start[k + 1]]
+            assert (pts[:, ax] == pl).all() and 3 <= len(pts)  # hull corners on the plane
+            uv = fg.face_uv[fg.face_start[k] : fg.face_start[k + 1]]
+            t1, t2 = (ax + 1) % 3, (ax + 2) % 3
+            cell = np.zeros((len(uv), 3), int)
+            cell[:, ax], cell[:, t1], cell[:, t2] = pl - 1, uv[:, 0], uv[:, 1]
+            hi = cell.copy()
+            hi[:, ax] += 1
+            # lo is on the -axis side of every face, hi on the +axis side
+            assert (g[tuple(cell.T)] == ids[fg.lo[k]]).all()
+            assert (g[tuple(hi.T)] == ids[fg.hi[k]]).all()
+
+
+def test_clamped_groups_are_the_ones_the_geometry_clamps():
     """cups: {1, 2} is free along +x, so only the inner cup's face on the outer
     cup's back wall (normal x) can go slack; every other shared face is
     clamped between opposite faces. Slabs and blocks merely rest on each other."""
     g = samples.nested_cups_grid()
-    pads = fit_pads(g, max_side=2)
-    conf = confined(g, pads)
-    slack = [p for p, c in zip(pads, conf) if not c]
-    assert slack and all(p.axis == 0 and {p.owner, p.other} == {2, 3} for p in slack)
-    assert sum(p.area for p in slack) == 16  # the 4 x 4 back of the inner cup
+    fg = face_groups(g, [1, 2, 3])
+    slack = ~fg.clamped
+    assert slack.sum() == 1 and fg.axis[slack][0] == 0 and fg.faces[slack][0] == 16
+    assert {fg.lo[slack][0], fg.hi[slack][0]} == {1, 2}  # body indices of pieces 2 and 3
     for grid in (samples.slabs_grid(3), samples.blocks_grid()):
-        assert not confined(grid, fit_pads(grid)).any()
+        ids = sorted(set(np.unique(grid).tolist()) - {0})
+        assert not face_groups(grid, ids).clamped.any()
     # a peg in a tube closed at -x: the 4 side walls clamp it, the back wall does not
     peg = np.ones((4, 3, 3), np.int32)
     peg[1:, 1, 1] = 2
-    pp = fit_pads(peg)
-    cp = confined(peg, pp)
-    assert sum(p.area for p, c in zip(pp, cp) if c) == 12
-    assert [p.axis for p, c in zip(pp, cp) if not c] == [0]
+    fp = face_groups(peg, [1, 2])
+    assert fp.faces[fp.clamped].sum() == 12 and list(fp.axis[~fp.clamped]) == [0]
 
 
-def test_fit_patches_hold_mu_times_pressure_times_area():
+def test_fit_limits_are_mu_times_pressure_times_clamped_area():
     p = SimParams(fit_pressure_kpa=20.0)
     m = build_form(samples.nested_cups(), 0, p)
-    area = m.fit_summary()["confined_area_faces"]
-    assert area == 116.0 and len(m.fit) == m.fit_summary()["confined_pads"]
-    assert m.fit.limit_mn.sum() == pytest.approx(p.friction * pad_force_mn(area, 10.0, 20.0))
-    assert m.fit.limit_mn.sum() == pytest.approx(
-        0.25 * 20e3 * 116 * 1e-4 * 1e3
-    )  # mu p A = 58 N, in mN
-    # a tighter fit changes only the limits
+    area = m.fit_summary()["clamped_area_faces"]
+    assert area == 116.0 and m.fit_summary()["clamped_groups"] == int(m.groups.clamped.sum())
+    assert m.fit_limits_mn().sum() == pytest.approx(0.25 * 20e3 * 116 * 1e-4 * 1e3)  # 58 N in mN
+    assert (m.fit_limits_mn()[~m.groups.clamped] == 0).all()
     m2 = build_form(samples.nested_cups(), 0, p.but(fit_pressure_kpa=80.0))
-    assert np.allclose(m2.fit.limit_mn, 4 * m.fit.limit_mn)
-    assert np.array_equal(m2.fit.jacobian, m.fit.jacobian)
-    # the deadbeat solve G = W A (A W A)^+ weights pads by their limits: a uniform scale leaves it unchanged
-    for held in (None, 2):
-        U, V = m.fit.factors(held)
-        U2, V2 = m2.fit.factors(held)
-        G, G2 = U @ V.T, U2 @ V2.T
-        assert np.allclose(G2, G, atol=1e-9 * abs(G).max())
-        assert abs(G).max() > 0
-    # no fit without pressure or without friction
-    assert build_form(samples.nested_cups(), 0, p.but(fit_pressure_kpa=0)).fit is None
-    assert build_form(samples.nested_cups(), 0, p.but(friction=0)).fit is None
+    assert np.allclose(m2.fit_limits_mn(), 4 * m.fit_limits_mn())
+    assert not build_form(samples.nested_cups(), 0, p.but(fit_pressure_kpa=0)).fit_limits_mn().any()
 
 
-def test_overlap_fraction_follows_a_slide():
-    """A 3-voxel peg (x = 1..3) in a tube open at +x: the tube's patches are 2
-    faces (x 1..2) and 1 face (x = 3) long. When the peg slides out by half a
-    voxel, the tube's face at x = 1 is half uncovered; sliding back in keeps
-    the far patch covered and uncovers the near one instead."""
+def test_overlap_follows_a_slide():
+    """A 3-voxel peg (x = 1..3) in a tube closed at -x: the fraction of a wall
+    group's faces still facing the peg as it slides out along +x."""
     g = np.ones((4, 3, 3), np.int32)
     g[1:, 1, 1] = 2
-    m = build_form(from_label_grids([g], ["peg"], voxel_size_mm=10.0), 0, SimParams())
-    f = m.fit
-    assert (f.tangent[:, 0] == 0).all()  # x is every patch's first tangent axis
-    long = f.side_vox[:, 0] == 2
-    shift = np.zeros((len(f), 2))
-    assert np.allclose(overlap_fraction(f, shift), 1.0)
-    shift[:, 0] = -0.5  # the owner (the tube) moves -x relative to the peg: the peg slides out
-    out = overlap_fraction(f, shift)
-    assert np.allclose(out[long], 0.75) and np.allclose(out[~long], 1.0)
-    shift[:, 0] = 0.5
-    back = overlap_fraction(f, shift)
-    assert np.allclose(back[long], 1.0) and np.allclose(back[~long], 0.5)
-    shift[:, 0] = -5.0  # beyond the tracked window: nothing touches
-    assert np.allclose(overlap_fraction(f, shift), 0.0)
+    fg = face_groups(g, [1, 2])
+    args = (fg.face_start, fg.face_uv, fg.win_origin, fg.win_shape, fg.win_start, fg.win)
+    for k in np.flatnonzero(fg.clamped):
+        ax = fg.axis[k]
+        # the slide of hi against lo along x, in the group's tangential axes
+        t = [(ax + 1) % 3, (ax + 2) % 3].index(0)
+        sign = (
+            1.0 if fg.hi[k] == 1 else -1.0
+        )  # x slide of the peg relative to the tube, seen from lo
+        s = np.zeros(2)
+        assert _overlap(k, 0.0, 0.0, *args) == pytest.approx(1.0)
+        s[t] = 0.5 * sign
+        assert _overlap(k, s[0], s[1], *args) == pytest.approx(5 / 6)  # half a face of 3 gone
+        s[t] = 5.0 * sign
+        assert _overlap(k, s[0], s[1], *args) == pytest.approx(0.0)
 
 
 def test_shake_offset_starts_and_stops_at_rest():

@@ -91,7 +91,9 @@ def summary(res) -> str:
             f"voxel {p.voxel_size_mm:g} mm)"
         )
     if res.report and "appearance" in res.report:
-        lines.append("form            deleted boundary voxels   steady  shake  blanket  hard floor")
+        lines.append(
+            "form            deleted boundary voxels   steady  shake  blanket  hard floor  static"
+        )
         steady = {f["name"]: f for f in (res.sim or {}).get("forms", [])}
 
         def passed(tests, prefix):
@@ -104,9 +106,11 @@ def summary(res) -> str:
             s = steady.get(a["form"])
             st = "-"
             if s:
+                static = s.get("static")
                 st = (
                     f"{'yes' if s['steady'] else 'NO':6s}  {passed(s['tests'], 'shake'):5s}  "
-                    f"{passed(s['tests'], 'drop-soft'):7s}  {passed(s['tests'], 'drop-hard')}"
+                    f"{passed(s['tests'], 'drop-soft'):7s}  {passed(s['tests'], 'drop-hard'):10s}  "
+                    + (passed(static["tests"], "") if static else "-")
                 )
             lines.append(
                 f"{a['form']:15s} {af['deleted_boundary']:4d} of {af['boundary_voxels']:<5d} "
@@ -114,8 +118,9 @@ def summary(res) -> str:
             )
         if res.sim and not res.sim.get("strict"):
             lines.append(
-                "                (steady = every shake and blanket drop; hard-floor drops are "
-                "reported; `dissect sim --strict` requires them: docs/sim.md)"
+                "                (steady = every shake and blanket drop of the simulation and every "
+                "load of the static check; hard-floor drops are reported; `dissect sim --strict` "
+                "requires them: docs/sim.md)"
             )
     if res.manifest:
         plates = res.manifest.get("plates", [])

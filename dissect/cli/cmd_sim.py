@@ -120,6 +120,14 @@ def configure(p):
             metavar=metavar,
             help=text,
         )
+    p.add_argument(
+        "--engine",
+        choices=("both", "dynamic", "static"),
+        default="both",
+        help="which check decides: the simulated tests (dynamic), the static equilibrium "
+        "check of the same loads (static, a second of CPU per form), or both (default: "
+        "steady only when both say so; docs/sim.md)",
+    )
     p.add_argument("--strict", action="store_true", help="hard-floor drops count toward steady")
     p.add_argument(
         "--seed",
@@ -154,18 +162,35 @@ def _params(args):
     return SimParams().but(**kw)
 
 
+CHECKS = {"both": ("dynamic", "static"), "dynamic": ("dynamic",), "static": ("static",)}
+
+
+def _yes(v) -> str:
+    return "steady" if v else "NOT steady"
+
+
 def summary_lines(rep: dict) -> list[str]:
     lines = []
     for f in rep["forms"]:
-        n = len(f["tests"])
-        worst = max(f["tests"], key=lambda r: r["max_displacement_voxels"])
-        hard = f["hard_floor_steady"]
-        verdict = "steady" if f["steady"] else "NOT steady"
-        tail = "" if hard is None else f"; hard floor: {'steady' if hard else 'pieces move'}"
-        lines.append(
-            f"form {f['name']}: {verdict} ({n} tests, worst {worst['max_displacement_voxels']:.2f} "
-            f"voxel in {worst['test']}{tail})"
-        )
+        checks = rep.get("checks", ["dynamic"])
+        lines.append(f"form {f['name']}: {_yes(f['steady'])} (by {' and '.join(checks)} check)")
+        if f.get("dynamic_steady") is not None and f["tests"]:
+            n = len(f["tests"])
+            worst = max(f["tests"], key=lambda r: r["max_displacement_voxels"])
+            hard = f["hard_floor_steady"]
+            tail = "" if hard is None else f"; hard floor: {'steady' if hard else 'pieces move'}"
+            lines.append(
+                f"  simulated: {_yes(f['dynamic_steady'])} ({n} tests, worst "
+                f"{worst['max_displacement_voxels']:.2f} voxel in {worst['test']}{tail})"
+            )
+        st = f.get("static")
+        if st:
+            held = sum(t["pass"] for t in st["tests"])
+            hand = ", ".join(f"{d} {g:.1f}" for d, g in st["hand_g"].items())
+            lines.append(
+                f"  static: {_yes(st['steady'])} ({held} of {len(st['tests'])} loads held; "
+                f"in the hand it holds {hand} g)"
+            )
         h = f.get("hold")
         if h:
             who = "piece" if len(h["pieces"]) == 1 else "pieces"
@@ -211,6 +236,7 @@ def run(args) -> int:
         seed=args.seed,
         progress=progress,
         strict=args.strict,
+        checks=CHECKS[args.engine],
     )
     if out is not None:
         with replaced_dir(out) as tmp:

@@ -48,7 +48,7 @@ class FaceGroups:
     clamped: np.ndarray  # (G,) bool
     faces: np.ndarray  # (G,) number of voxel faces
     point_start: np.ndarray  # (G + 1,) corner points of group g: point_start[g]:point_start[g+1]
-    point: np.ndarray  # (N, 3) corner points (voxels)
+    point: np.ndarray  # (N, 3) the hull corners of each group's faces (voxels)
     face_start: np.ndarray  # (G + 1,)
     face_uv: np.ndarray  # (F, 2) int: the faces' lowest tangential corner (voxels)
     win_origin: np.ndarray  # (G, 2) int: tangential coordinates of window cell (0, 0)
@@ -97,8 +97,10 @@ def face_groups(labels: np.ndarray, ids: list[int]) -> FaceGroups:
             cols["centre"].append(c)
             cols["clamped"].append((ax, min(pa, pb), max(pa, pb)) in clamp)
             cols["faces"].append(len(uv))
-            corners = np.unique(
-                np.concatenate([uv + d for d in ((0, 0), (1, 0), (0, 1), (1, 1))]), axis=0
+            corners = _hull_2d(
+                np.unique(
+                    np.concatenate([uv + d for d in ((0, 0), (1, 0), (0, 1), (1, 1))]), axis=0
+                )
             )
             p = np.zeros((len(corners), 3))
             p[:, ax] = pl
@@ -146,15 +148,10 @@ def face_groups(labels: np.ndarray, ids: list[int]) -> FaceGroups:
     )
 
 
-def group_hull(groups: FaceGroups, g: int) -> np.ndarray:
-    """The corner points of group g that are vertices of the convex hull of
-    its faces (voxels, (k, 3)): a pressure anywhere on the faces has its
-    resultant inside that hull, so for statics they stand for all corners."""
-    pts = groups.point[groups.point_start[g] : groups.point_start[g + 1]]
-    ax = int(groups.axis[g])
-    uv = pts[:, [(ax + 1) % 3, (ax + 2) % 3]]
+def _hull_2d(pts: np.ndarray) -> np.ndarray:
+    """The points of an (n, 2) integer set that are vertices of its convex hull, in a fixed order."""
     try:
-        keep = np.sort(ConvexHull(uv).vertices)
+        keep = np.sort(ConvexHull(pts.astype(float)).vertices)
     except QhullError:  # cannot happen for unit squares, but stay safe
         keep = np.arange(len(pts))
     return pts[keep]

@@ -6,8 +6,8 @@ there. A printed puzzle gets that friction from the pressure of a snug fit on
 the faces a piece is clamped between (docs/sim.md, "The snug fit"): a face
 shared by pieces a and b, normal to axis k, is *clamped* when a and b lie in
 one strongly connected component of the axis-k blocking graph (neither can
-back away from the face, whatever moves with it; `sim.geometry.confined`
-decides the same per pad).
+back away from the face, whatever moves with it; the face groups of
+`dissect.core.faces` carry the same flag).
 
 A set S of pieces can slide along direction d when no piece of S is blocked
 along d by a piece outside S (S is closed under the blocking graph G[d]). The

@@ -126,3 +126,92 @@ def greedy_order(grid: np.ndarray):
 
     ids = sorted(set(np.unique(grid).tolist()) - {0})
     return greedy_disassembly(grid, ids)
+
+
+# ---------------------------------------------------------------- assemblies of 20-30 pieces
+# Large contact networks for the simulator's still tests (tests/test_sim_still.py)
+# and benchmark: the piece counts the designer works at. Not puzzles: none
+# needs to come apart, only to stand or hang as it is.
+
+
+def compartment_box_grid(ny: int = 2, nz: int = 2, nx: int = 2) -> np.ndarray:
+    """Piece 1 is a box with ny*nz tubes open at +x (walls 1 voxel), each
+    holding nx nested-cups modules (nested_cups_grid, 3 pieces each):
+    1 + 3 * nx * ny * nz pieces (25 by default, 2925 voxels), generalized
+    interlocking."""
+    cup = nested_cups_grid()
+    g = np.ones((1 + 6 * nx, 1 + 7 * ny, 1 + 7 * nz), np.int32)
+    pid = 2
+    for iy in range(ny):
+        for iz in range(nz):
+            for ix in range(nx):
+                x0, y0, z0 = 1 + 6 * ix, 1 + 7 * iy, 1 + 7 * iz
+                g[x0 : x0 + 6, y0 : y0 + 6, z0 : z0 + 6] = cup + (pid - 1)
+                pid += 3
+    return g
+
+
+def bar_stack_grid(layers: int = 5, bars: int = 5) -> np.ndarray:
+    """A cube of `bars` voxels a side built of layers x bars bars (bars x 1 x
+    1 voxels), each layer crossing the one below (along x, then y, ...):
+    stands on a table by its weight alone, 25 pieces by default."""
+    g = np.zeros((bars, bars, layers), np.int32)
+    pid = 1
+    for z in range(layers):
+        for i in range(bars):
+            if z % 2 == 0:
+                g[:, i, z] = pid
+            else:
+                g[i, :, z] = pid
+            pid += 1
+    return g
+
+
+def brick_wall_grid(courses: int = 5, bricks: int = 5, depth: int = 2) -> np.ndarray:
+    """A running-bond wall: `courses` courses of bricks 2 x depth x 1 voxels,
+    every other course offset by one voxel, with half bricks at its ends:
+    courses * bricks + courses // 2 pieces (27 by default); stands on a table."""
+    g = np.zeros((2 * bricks, depth, courses), np.int32)
+    pid = 1
+    for z in range(courses):
+        x = 0
+        if z % 2:
+            g[0, :, z] = pid
+            pid += 1
+            x = 1
+        while x < 2 * bricks:
+            g[x : x + 2, :, z] = pid
+            pid += 1
+            x += 2
+    return g
+
+
+def caged_blocks_grid(nx: int = 2, ny: int = 3, nz: int = 4, block: int = 2) -> np.ndarray:
+    """Piece 1 is a closed cage (walls 1 voxel) around nx * ny * nz cubic
+    blocks of `block` voxels (25 pieces by default): every block is held by
+    the geometry alone, in the hand or on a table."""
+    g = np.ones((nx * block + 2, ny * block + 2, nz * block + 2), np.int32)
+    pid = 2
+    for ix, iy, iz in np.ndindex(nx, ny, nz):
+        x, y, z = 1 + ix * block, 1 + iy * block, 1 + iz * block
+        g[x : x + block, y : y + block, z : z + block] = pid
+        pid += 1
+    return g
+
+
+def column_cube_grid(n: int = 5) -> np.ndarray:
+    """An n^3 cube cut into n * n vertical columns (1 x 1 x n voxels): 25 by
+    default; stands on a table; in the hand only the fit holds the columns."""
+    g = np.zeros((n, n, n), np.int32)
+    for i, (x, y) in enumerate(np.ndindex(n, n)):
+        g[x, y, :] = i + 1
+    return g
+
+
+LARGE_ASSEMBLIES = {
+    "compartments": compartment_box_grid,
+    "bar-stack": bar_stack_grid,
+    "brick-wall": brick_wall_grid,
+    "caged-blocks": caged_blocks_grid,
+    "column-cube": column_cube_grid,
+}

@@ -3,8 +3,8 @@
 An independent check of steadiness beside the physics simulator (docs/sim.md,
 "The static check"): rigid pieces, no time stepping, one linear programme
 (HiGHS, scipy.optimize.linprog) per load. For a form (label grid, +z up,
-voxel edge s mm), a support (the held piece, or a floor plane normal to a
-direction) and a load direction u (a unit vector: the inertial load every
+voxel edge s mm), a support (the held piece; a table under it; or a floor it
+lands on, at one of its six sides) and a load direction u (a unit vector: the inertial load every
 piece feels, gravity is -z), it finds the largest factor lambda (in g) such
 that forces on the pieces' contact faces balance lambda * m_i * g * u on every
 free piece, forces and torques. The contact forces are:
@@ -30,6 +30,12 @@ contacts, the fit as a cohesive friction, and Coulomb friction on the floor:
 a lower bound. The friction that loads cause between pieces (weight pressing
 a piece onto a ledge) can only add to it; the simulator has it.
 
+A landing differs from standing on a table in one way: while the floor stops
+it, the whole form may turn (its angular acceleration is whatever the floor's
+forces give it about its centre of mass, and each piece feels the inertial
+load of that turn), since pieces that turn together have not come apart. A
+form on a table must stand.
+
 Units: lengths mm, forces in units of the form's weight, load factors in g.
 """
 
@@ -41,7 +47,7 @@ import numpy as np
 from scipy.optimize import linprog
 from scipy.sparse import coo_matrix, csr_matrix, hstack
 
-from .faces import FaceGroups, face_groups, group_hull
+from .faces import FaceGroups, face_groups
 from .grid import DIR_NAMES, DIR_VECTORS
 
 LOAD_CAP_G = 1000.0  # a load this large counts as held by the geometry alone (reported as this)
@@ -77,7 +83,7 @@ class _Contacts:
 
 @dataclass
 class _Programme:
-    A_eq: csr_matrix  # 6 rows per free piece, columns: normals, frictions
+    A_eq: csr_matrix  # 6 rows per free piece, columns: normals, frictions[, the form's spin]
     A_ub: csr_matrix
     b_ub: np.ndarray
     nvar: int
@@ -103,7 +109,7 @@ def _between_pieces(groups: FaceGroups, mat: Material, weight_mn: float) -> _Con
     f_lo, f_hi, f_axis, f_point, f_fixed = [], [], [], [], []
     fit_per_face = mat.friction * mat.fit_pressure_kpa * s * s / weight_mn  # kPa mm^2 = mN
     for g in range(len(groups)):
-        hull = group_hull(groups, g)
+        hull = groups.point[groups.point_start[g] : groups.point_start[g + 1]]
         k = len(hull)
         n_lo += [groups.lo[g]] * k
         n_hi += [groups.hi[g]] * k
@@ -203,9 +209,18 @@ def _join(a: _Contacts, b: _Contacts) -> _Contacts:
 
 
 def _programme(
-    c: _Contacts, centroid: np.ndarray, mass: np.ndarray, fixed: int, mu: float
+    c: _Contacts,
+    centroid: np.ndarray,
+    mass: np.ndarray,
+    fixed: int,
+    mu: float,
+    inertia: np.ndarray | None = None,
 ) -> _Programme:
-    """Equilibrium of every body but `fixed` (a piece index, or len(mass): the floor)."""
+    """Equilibrium of every body but `fixed` (a piece index, or len(mass): the
+    floor). With `inertia` ((n, 3, 3), kg mm^2 about each piece's centroid),
+    the whole form may also turn as one rigid body (d'Alembert: three free
+    angular accelerations and the inertial loads they put on every piece), so
+    a form that tips over as a whole on a floor is not counted as coming apart."""
     n = len(mass)
     free = np.array([i for i in range(n) if i != fixed], int)
     row0 = np.full(n + 1, -1)
@@ -237,6 +252,23 @@ def _programme(
         add(c.f_hi, c.f_point, ta, col, 1.0)
         add(c.f_lo, c.f_point, ta, col, -1.0)
     nvar = NP + 2 * NF
+    if inertia is not None:
+        # angular acceleration alpha (in g per mm, three free variables) of the
+        # whole form about its centre of mass c: piece i feels -m_i alpha x (c_i - c)
+        # and, about its centroid, -I_i alpha (units of the weight, and of weight x mm)
+        M = mass.sum()
+        com = (mass[:, None] * centroid).sum(0) / M
+        for i in free:
+            r = centroid[i] - com
+            for k in range(3):
+                e = np.zeros(3)
+                e[k] = 1.0
+                f = -mass[i] / M * np.cross(e, r)
+                t = -(inertia[i] @ e) / M
+                rows.append(row0[i] + np.arange(6))
+                cols.append(np.full(6, nvar + k))
+                vals.append(np.concatenate([f, t]))
+        nvar += 3
     A_eq = coo_matrix(
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
         shape=(6 * len(free), nvar),
@@ -258,6 +290,19 @@ def _programme(
                 r += 1
     A_ub = coo_matrix((uv, (ur, uc)), shape=(r, nvar)).tocsr()
     return _Programme(A_eq, A_ub, np.array(b, float), nvar, NP, mass[free] / mass.sum())
+
+
+def inertia_tensors(labels: np.ndarray, ids: list[int], voxel_mm: float, density_g_cm3: float):
+    """(n, 3, 3) inertia tensors of the pieces about their centroids, kg mm^2 (solid voxels)."""
+    out = []
+    for p in ids:
+        r = (np.argwhere(labels == p) + 0.5) * voxel_mm
+        r -= r.mean(0)
+        m1 = density_g_cm3 * voxel_mm**3 * 1e-6
+        I = m1 * ((r * r).sum() * np.eye(3) - r.T @ r)
+        I += len(r) * m1 * voxel_mm**2 / 6.0 * np.eye(3)
+        out.append(I)
+    return np.array(out)
 
 
 def _max_load(prog: _Programme, u: np.ndarray) -> float:
@@ -284,7 +329,7 @@ def _max_load(prog: _Programme, u: np.ndarray) -> float:
         bounds=bounds,
         method="highs",
     )
-    out = float(res.x[-1]) if res.status == 0 else 0.0
+    out = max(0.0, float(res.x[-1])) if res.status == 0 else 0.0  # no -0.0 from round-off
     prog.cache[key] = out
     return out
 
@@ -294,7 +339,7 @@ class Load:
     """One test of the static check: a support and a load vector (g) on every piece."""
 
     name: str
-    support: str  # "hand" (the held piece) or a DIR_NAMES entry: a floor normal to it
+    support: str  # "hand", "table" or a DIR_NAMES entry (a landing): StaticCheck.capacity
     load_g: tuple  # (3,) inertial load, g; gravity is (0, 0, -1)
 
 
@@ -318,18 +363,31 @@ class StaticCheck:
 
     def _prog(self, support: str) -> _Programme:
         if support not in self._progs:
+            mu = self.mat.friction
             if support == "hand":
-                c, fixed = self.pieces, self.ids.index(self.held)
-            else:
+                fixed = self.ids.index(self.held)
+                self._progs[support] = _programme(self.pieces, self.centroid, self.mass, fixed, mu)
+            elif support == "table":
+                c = _join(
+                    self.pieces, _on_floor(self.labels, self.ids, DIR_NAMES.index("-z"), self.mat)
+                )
+                self._progs[support] = _programme(c, self.centroid, self.mass, len(self.ids), mu)
+            else:  # a landing: the floor stops the form, which may turn as a whole meanwhile
                 d = DIR_NAMES.index(support)
                 c = _join(self.pieces, _on_floor(self.labels, self.ids, d, self.mat))
-                fixed = len(self.ids)
-            self._progs[support] = _programme(c, self.centroid, self.mass, fixed, self.mat.friction)
+                inertia = inertia_tensors(
+                    self.labels, self.ids, self.mat.voxel_mm, self.mat.density_g_cm3
+                )
+                self._progs[support] = _programme(
+                    c, self.centroid, self.mass, len(self.ids), mu, inertia
+                )
         return self._progs[support]
 
     def capacity(self, support: str, direction) -> float:
         """The largest load (g) along the unit vector `direction` that the form
-        holds on `support` ("hand", or "+x".."-z": a floor normal to it)."""
+        holds on `support`: "hand" (held by the held piece), "table" (standing
+        on a floor below it, +z up, as designed), or "+x".."-z" (landing on a
+        floor at that side, the form free to turn as a whole meanwhile)."""
         u = np.asarray(direction, float)
         return _max_load(self._prog(support), u / np.linalg.norm(u))
 
@@ -345,11 +403,11 @@ class StaticCheck:
 
 def check(labels: np.ndarray, mat: Material, loads: list[Load], held: int | None = None) -> dict:
     """The static report of a form (plain data, for sim.json): the largest load
-    per axis direction in the hand and on a floor normal to it (g), and each
-    load's verdict. `steady` when every load holds."""
+    per axis direction in the hand and landing on a floor at that side (g), and
+    each load's verdict. `steady` when every load holds."""
     sc = StaticCheck(labels, mat, held)
     hand = {n: _r(sc.capacity("hand", DIR_VECTORS[d])) for d, n in enumerate(DIR_NAMES)}
-    floor = {n: _r(sc.capacity(n, DIR_VECTORS[d])) for d, n in enumerate(DIR_NAMES)}
+    landing = {n: _r(sc.capacity(n, DIR_VECTORS[d])) for d, n in enumerate(DIR_NAMES)}
     tests = []
     for ld in loads:
         ok, cap = sc.holds(ld)
@@ -366,7 +424,7 @@ def check(labels: np.ndarray, mat: Material, loads: list[Load], held: int | None
         "steady": all(t["pass"] for t in tests),
         "held_piece": sc.held,
         "hand_g": hand,
-        "floor_g": floor,
+        "landing_g": landing,
         "tests": tests,
     }
 

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from dissect.core import steadiness
 from dissect.core.errors import InputError
 from dissect.core.io import write_json_atomic
 from dissect.core.progress import Progress, warn
@@ -95,6 +96,8 @@ def run_design(
 
 def _finish(res: DesignResult, models, vparams: dict, params: Params, out_dir) -> DesignResult:
     res.report["voxelization"] = vparams
+    if res.puzzle is not None:  # the design does not check steadiness; say so (build fills it in)
+        res.report["steadiness"] = steadiness.summary(None)
     write_run(
         out_dir,
         res.puzzle,
