@@ -51,7 +51,7 @@ def controls():
 
 
 def _one(args):
-    label, path_or_puzzle, overrides, drops = args
+    label, path_or_puzzle, overrides, drops, dt = args
     sys.path.insert(0, str(ROOT))
     from dissect.core.puzzle import load
     from dissect.core.statics import Material, StaticCheck
@@ -61,7 +61,7 @@ def _one(args):
     from dissect.sim.verdict import relative_motion
 
     puz = load(path_or_puzzle) if isinstance(path_or_puzzle, (str, Path)) else path_or_puzzle
-    p = SimParams(drops=drops).but(**overrides)
+    p = SimParams(drops=drops, time_step_s=dt).but(**overrides)
     still = p.but(shake_amplitude_mm=0.0, settle_s=0.0)
     rows = []
     for k, f in enumerate(puz.forms):
@@ -91,6 +91,21 @@ def _one(args):
                 "pieces": dyn["pieces"],
                 "dynamic": dyn["dynamic_steady"],
                 "static": st["static_steady"],
+                "families": {
+                    fam: [
+                        sum(t["pass"] for t in dyn["tests"] if t["test"].startswith(fam)),
+                        sum(1 for t in dyn["tests"] if t["test"].startswith(fam)),
+                        max(
+                            [
+                                t["max_displacement_voxels"]
+                                for t in dyn["tests"]
+                                if t["test"].startswith(fam)
+                            ]
+                            or [0]
+                        ),
+                    ]
+                    for fam in ("shake", "drop-soft", "drop-hard")
+                },
                 "dynamic_fails": [
                     t["test"]
                     for t in dyn["tests"]
@@ -108,13 +123,13 @@ def _one(args):
     return rows
 
 
-def jobs(dirs, drops):
-    out = [(label, puz, ov, drops) for label, puz, ov, _ in controls()]
+def jobs(dirs, drops, dt):
+    out = [(label, puz, ov, drops, dt) for label, puz, ov, _ in controls()]
     for p in sorted((ROOT / "tests" / "data").glob("*.json")):
-        out.append((f"tests/data/{p.stem}", str(p), {}, drops))
+        out.append((f"tests/data/{p.stem}", str(p), {}, drops, dt))
     for d in dirs:
         for p in sorted(Path(d).glob("*/puzzle.json")):
-            out.append((p.parent.name, str(p), {}, drops))
+            out.append((p.parent.name, str(p), {}, drops, dt))
     return [j for j in out if not isinstance(j[1], str) or Path(j[1]).exists()]
 
 
@@ -158,14 +173,32 @@ def table(rows) -> str:
     return "\n".join(lines)
 
 
+def verdicts(rows) -> str:
+    """The simulation's verdicts per form: tests passed per family (largest displacement)."""
+    lines = [
+        "| puzzle | form | shake | blanket | hard floor | dynamic | CPU |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        c = [
+            f"{a}/{n} ({m:.2f})"
+            for a, n, m in (r["families"][f] for f in ("shake", "drop-soft", "drop-hard"))
+        ]
+        lines.append(
+            f"| {r['puzzle']} | {r['form']} | {c[0]} | {c[1]} | {c[2]} | {_yn(r['dynamic'])} | {r['dynamic_cpu_s']:.0f} s |"
+        )
+    return "\n".join(lines)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("dirs", nargs="*", help="folders holding */puzzle.json (design_bench --keep)")
     ap.add_argument("--drops", type=int, default=8)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--json", metavar="FILE", help="write the rows")
+    ap.add_argument("--time-step", type=float, default=0.001, help="engine time step, s")
     a = ap.parse_args()
-    todo = jobs(a.dirs, a.drops)
+    todo = jobs(a.dirs, a.drops, a.time_step)
     rows = []
     with ProcessPoolExecutor(a.jobs) as ex:
         for r in ex.map(_one, todo):
@@ -179,9 +212,11 @@ def main():
                 Path(a.json).write_text(json.dumps(rows, indent=1))
     print(
         f"\n{date.today()}, {platform.machine()}, {os.cpu_count()} cores, {a.jobs} jobs, "
-        f"{a.drops} drops per floor\n"
+        f"{a.drops} drops per floor, time step {a.time_step * 1000:g} ms\n"
     )
     print(table(rows))
+    print()
+    print(verdicts(rows))
 
 
 if __name__ == "__main__":

@@ -259,20 +259,26 @@ def step(
     v[P, 0], v[P, 1], v[P, 2] = plane[1], plane[2], plane[3]
     pz = plane[0]
     if plane_kind == SHEET:
-        m_s, k_b, c_in, c_out, rest_z = (
+        m_s, k_b, c_in, c_out, rest_z, stop_z = (
             sheet_params[0],
             sheet_params[1],
             sheet_params[2],
             sheet_params[3],
             sheet_params[4],
+            sheet_params[5],
         )
-        squeeze = rest_z - pz
-        f = 0.0
-        if squeeze > 0:
-            c = c_out if v[P, 2] > 0 else c_in
-            f = max(0.0, k_b * squeeze - c * v[P, 2])
-        v[P, 2] += dt * (f / m_s - gravity)
-        im3[P, 2] = 1.0 / m_s  # the sheet gives way only vertically
+        if pz <= stop_z and v[P, 2] <= 0.0:
+            # squeezed through: the sheet lies on the floor under the blanket,
+            # as rigid as that floor for this step
+            v[P, 2] = 0.0
+        else:
+            squeeze = rest_z - pz
+            f = 0.0
+            if squeeze > 0:
+                c = c_out if v[P, 2] > 0 else c_in
+                f = max(0.0, k_b * squeeze - c * v[P, 2])
+            v[P, 2] += dt * (f / m_s - gravity)
+            im3[P, 2] = 1.0 / m_s  # the sheet gives way only vertically
     # ------------------------------------------------------------ normal rows
     M = N + C
     ra_ = np.empty(3)
