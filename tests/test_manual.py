@@ -354,3 +354,41 @@ def test_cli_gif_and_failures_keep_existing_output(cli, tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
     r = cli("manual", tmp_path / "missing.json", "-o", tmp_path / "new")
     assert r.returncode == 2 and not (tmp_path / "new").exists()
+
+
+def _text(html_path) -> str:
+    import html as h
+
+    t = re.sub(
+        r"<script.*?</script>|<style.*?</style>", "", Path(html_path).read_text(), flags=re.S
+    )
+    return re.sub(r"\s+", " ", h.unescape(re.sub(r"<[^>]+>", " ", t)))
+
+
+def test_the_cover_says_only_what_was_measured(tmp_path, cups_manual):
+    """No steadiness claim without a check: the cover says nothing was
+    checked when no sim report is given, and states each form's verdicts
+    (which check, the load held, the fit pressure) when one is."""
+    out, res, _ = cups_manual
+    text = _text(res["html"])
+    assert "holds together by" not in text and "was not checked" in text
+    from dissect.sim.model import SimParams
+    from dissect.sim.runner import simulate
+
+    rep = simulate(samples.nested_cups(), params=SimParams(shake_seconds=0.5, drops=1))
+    bad = json.loads(json.dumps(rep))
+    bad["forms"][1]["steady"] = bad["forms"][1]["static_steady"] = False
+    bad["forms"][1]["failures"] = [
+        "static drop-x+: landing on its +x side, contact forces balance 3.00 g"
+    ]
+    bad["steady"] = False
+    res = write_manual(samples.nested_cups(), tmp_path / "m", sim_report=bad, image_width=WIDTH)
+    text = _text(res["html"])
+    assert (
+        "cups_a holds together by its shape and a snug fit in the simulation and the static check"
+        in text
+    )
+    assert "at a snug fit of 30 kPa" in text and "at least 61.7 g in the hand" in text
+    assert "cups_b is NOT steady in the simulation and the static check" in text
+    assert "contact forces balance 3.00 g" in text
+    assert "Statically steady" in text and "Held in the hand" in text

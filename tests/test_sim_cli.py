@@ -75,3 +75,24 @@ def test_help_states_the_real_defaults():
     for flag, field, _, text in PARAM_OPTIONS:
         stated = float(re.search(r"default ([0-9.]+)", text).group(1))
         assert stated == getattr(p, field), flag
+
+
+def test_engine_static_is_fast_and_names_the_failed_loads(cli, tmp_path):
+    path = tmp_path / "blocks.json"
+    save(samples.make_puzzle(samples.blocks_grid(), name="blocks"), path)
+    r = cli("sim", path, "--engine", "static", "--json", "--no-verify", "--quiet")
+    assert r.returncode == 1, r.stderr
+    rep = json.loads(r.stdout)
+    f = rep["forms"][0]
+    assert rep["checks"] == ["static"] and f["tests"] == [] and f["dynamic_steady"] is None
+    assert f["static_steady"] is False and f["static"]["hand_g"]["-z"] == 0.0
+    assert any(line.startswith("static shake-held-z-") for line in f["failures"])
+    r = cli("sim", path, "--engine", "static", "--no-verify", "--quiet")
+    assert "static: NOT steady" in r.stdout and "simulated:" not in r.stdout
+    path = tmp_path / "cups.json"
+    save(samples.nested_cups(forms=1), path)
+    r = cli("sim", path, "--engine", "dynamic", "--json", "--tests", "shake", *QUICK)
+    rep = json.loads(r.stdout)
+    assert r.returncode == 0 and rep["checks"] == ["dynamic"] and "static" not in rep["forms"][0]
+    r = cli("sim", path, "--engine", "stat")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
