@@ -15,7 +15,7 @@ as it was.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from dissect.core.errors import DissectError, InputError
@@ -43,7 +43,8 @@ class BuildParams:
     edge, clearance; None: the profile's), whether the manual animates
     the reconfiguration, the design's seed portfolio (design.portfolio: more
     than one job runs seeds in parallel) and the simulator's parameters
-    (dissect.sim.model.SimParams; None: its defaults)."""
+    (dissect.sim.model.SimParams; None: its defaults, with the printer
+    profile's measured `fit_pressure_kpa` when it has one)."""
 
     design: Params
     printer: str
@@ -116,6 +117,11 @@ def build(
         raise InputError(
             f"{what} must be below half a voxel: `voxel_size_mm` is {bp.voxel_size_mm:g} mm"
         )
+    if bp.sim is None and prof.fit_pressure_kpa is not None:
+        # the printer's measured fit (docs/fab.md, "Calibrating the fit") for the sim
+        from dissect.sim.model import SimParams
+
+        bp = replace(bp, sim=SimParams(fit_pressure_kpa=float(prof.fit_pressure_kpa)))
     res = BuildResult()
     failure = None
     with replaced_dir(out) as tmp:

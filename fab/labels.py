@@ -136,17 +136,30 @@ class TextCutter:
         """The solid to subtract: the text sized to the face's flat square,
         from `depth_mm` below the face to OVERSHOOT above it. Sets
         label.height_mm / width_mm."""
-        unit = self.unit_text(label.text)
+        flat = voxel_size_mm - 2 * inset_mm
+        mesh, label.width_mm, label.height_mm = self.text_solid(
+            label.text,
+            label.frame(voxel_size_mm, inset_mm),
+            (FILL * flat, FILL * flat),
+            label.depth_mm,
+        )
+        return mesh
+
+    def text_solid(self, text: str, frame, box_mm, depth_mm: float):
+        """The solid that engraves `text` into a face: (mesh, width mm, height mm).
+        `frame` = (centre on the face (3,), right, up, outward normal) in mm and
+        unit vectors; the text's bounding box is scaled to fit `box_mm` (width
+        along right, height along up), centred on the centre, from `depth_mm`
+        below the face to OVERSHOOT above it."""
+        unit = self.unit_text(text)
         lo, hi = unit.vertices.min(0), unit.vertices.max(0)
         w, h = hi[0] - lo[0], hi[1] - lo[1]
-        flat = voxel_size_mm - 2 * inset_mm
-        k = FILL * flat / max(w, h)
-        label.width_mm, label.height_mm = float(w * k), float(h * k)
-        v = unit.vertices * np.array([k, k, label.depth_mm + OVERSHOOT])
-        v[:, 2] -= label.depth_mm
-        centre, right, up, n = label.frame(voxel_size_mm, inset_mm)
-        frame = np.stack([right, up, n], 1)  # columns: text x, y, z in piece coordinates
-        return SolidMesh(v @ frame.T + centre, unit.faces.copy())
+        k = min(box_mm[0] / w, box_mm[1] / h)
+        v = unit.vertices * np.array([k, k, depth_mm + OVERSHOOT])
+        v[:, 2] -= depth_mm
+        centre, right, up, n = frame
+        axes = np.stack([right, up, n], 1)  # columns: text x, y, z in piece coordinates
+        return SolidMesh(v @ axes.T + centre, unit.faces.copy()), float(w * k), float(h * k)
 
 
 def engrave(solid, cutter_mesh: SolidMesh):

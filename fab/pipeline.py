@@ -181,16 +181,22 @@ def validate(
                 f"`label_depth_mm` must be > 0 mm and below half a voxel, got {depth:g} mm "
                 f"({s_what} is {s:g} mm)"
             )
-    user_ini = None
-    if slicer_config is not None:
-        if not printer.sliceable:
-            raise InputError(
-                f"{printer.key} is a {printer.technology} printer: a PrusaSlicer configuration "
-                "(`slicer_config`) is for filament printers"
-            )
-        user_ini = slicer.read_user_ini(slicer_config)
+    user_ini = check_slicer_config(printer, slicer_config)
     check_output_dir(out_dir, inputs=inputs)
     return puzzle, printer, float(s), float(c), user_ini
+
+
+def check_slicer_config(printer, slicer_config):
+    """The user's PrusaSlicer ini (`slicer.read_user_ini`), or None when not
+    given; InputError if unreadable or the printer is not a filament printer."""
+    if slicer_config is None:
+        return None
+    if not printer.sliceable:
+        raise InputError(
+            f"{printer.key} is a {printer.technology} printer: a PrusaSlicer configuration "
+            "(`slicer_config`) is for filament printers"
+        )
+    return slicer.read_user_ini(slicer_config)
 
 
 def _plan_pieces(puzzle, printer, s, c, labels, depth, step) -> list[PieceJob]:

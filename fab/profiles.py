@@ -2,7 +2,9 @@
 
 A profile names the printer's build volume, nozzle, layer height, default
 clearance, minimum wall, material and density, plus the PrusaSlicer settings
-a slicer needs (`[slicer]`, written as they are into the generated .ini).
+a slicer needs (`[slicer]`, written as they are into the generated .ini), and
+optionally the fit pressure measured with the calibration print
+(`fit_pressure_kpa`, docs/fab.md "Calibrating the fit"; None when absent).
 Field reference: docs/fab.md. Lengths are millimetres, temperatures degrees
 Celsius, densities g/cm^3. `--printer` takes a profile name (the file name
 without `.toml`) or the path of a profile file of the user's own.
@@ -10,6 +12,7 @@ without `.toml`) or the path of a profile file of the user's own.
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,6 +34,7 @@ def _printers_dir() -> Path:
 
 PRINTERS_DIR = _printers_dir()
 TECHNOLOGIES = ("fdm", "resin")
+MAX_FIT_PRESSURE_KPA = 1000.0  # the highest fit pressure `dissect sim` takes
 
 
 @dataclass(frozen=True)
@@ -58,6 +62,9 @@ class Printer:
     material: Material
     slicer: dict = field(default_factory=dict)
     path: str = ""
+    # the snug fit measured with `dissect fab --calibration` at default_clearance_mm (kPa);
+    # None: not measured
+    fit_pressure_kpa: float | None = None
 
     @property
     def usable_bed_mm(self) -> tuple[float, float]:
@@ -78,6 +85,7 @@ def _num(
     minimum: float = 0.0,
     strict: bool = False,
     required: bool = True,
+    maximum: float | None = None,
 ):
     if key not in data:
         if required:
@@ -86,8 +94,12 @@ def _num(
     v = data[key]
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise InputError(f"{where}: {key} must be a number, got {v!r}")
+    if not math.isfinite(v):
+        raise InputError(f"{where}: {key} must be a finite number, got {v}")
     if v < minimum or (strict and v == minimum):
         raise InputError(f"{where}: {key} must be {'>' if strict else '>='} {minimum}, got {v}")
+    if maximum is not None and v > maximum:
+        raise InputError(f"{where}: {key} must be <= {maximum:g}, got {v}")
     return float(v)
 
 
@@ -146,6 +158,13 @@ def parse_profile(data: dict, key: str, where: str) -> Printer:
         material=material,
         slicer=dict(slicer),
         path=where,
+        fit_pressure_kpa=_num(
+            data,
+            "fit_pressure_kpa",
+            where,
+            required=False,
+            maximum=MAX_FIT_PRESSURE_KPA,
+        ),
     )
 
 

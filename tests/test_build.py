@@ -18,6 +18,9 @@ def built(tmp_path_factory):
     from tests.conftest import ROOT
 
     d = tmp_path_factory.mktemp("build")
+    # the MK4 with a measured fit (docs/fab.md, "Calibrating the fit"): the sim uses it
+    mk4 = (ROOT / "printers" / "prusa-mk4.toml").read_text()
+    (d / "mk4-measured.toml").write_text("fit_pressure_kpa = 25.0\n" + mk4)
     trimesh.creation.box((6, 4, 4)).export(d / "brick_a.stl")
     trimesh.creation.box((4, 4, 6)).export(d / "brick_b.stl")
     out = d / "out"
@@ -34,7 +37,7 @@ def built(tmp_path_factory):
             "-r",
             "6",
             "--printer",
-            "prusa-mk4",
+            d / "mk4-measured.toml",
             "--voxel-size",
             "10",
             "--quiet",
@@ -69,6 +72,20 @@ def test_every_output_exists(built):
         assert (out / rel).exists(), rel
     assert list((out / "fab" / "pieces").glob("piece_*.stl"))
     assert not [p for p in out.parent.rglob("*") if p.name.startswith(".")]
+
+
+def test_the_sim_uses_the_printers_fit_and_report_json_says_what_it_measured(built):
+    r, out = built
+    assert r.returncode == 0, r.stderr
+    sim = json.loads((out / "sim.json").read_text())
+    assert sim["parameters"]["fit_pressure_kpa"] == 25.0 and sim["checks"] == ["dynamic", "static"]
+    st = json.loads((out / "report.json").read_text())["steadiness"]
+    assert st["checked"] and st["steady"] == sim["steady"]
+    for f, fs in zip(sim["forms"], st["forms"]):
+        assert fs["form"] == f["name"] and fs["fit_pressure_kpa"] == 25.0
+        assert fs["dynamic"]["steady"] == f["dynamic_steady"]
+        assert fs["static"]["steady"] == f["static_steady"]
+    assert "static" in r.stdout.splitlines()[1]  # the summary table's static column
 
 
 def test_ids_agree(built):

@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from dissect.core import samples
 from dissect.core.puzzle import save
 
@@ -96,3 +98,17 @@ def test_engine_static_is_fast_and_names_the_failed_loads(cli, tmp_path):
     assert r.returncode == 0 and rep["checks"] == ["dynamic"] and "static" not in rep["forms"][0]
     r = cli("sim", path, "--engine", "stat")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_fit_from_push_sets_the_pressure_of_the_calibration_peg(cli, tmp_path):
+    """3.0 N on the calibration peg (400 mm^2 clamped, mu 0.25) is 30 kPa; 1.5 N is 15."""
+    path = tmp_path / "cups.json"
+    save(samples.nested_cups(forms=1), path)
+    for push, kpa in (("3.0", 30.0), ("1.5", 15.0)):
+        r = cli("sim", path, "--engine", "static", "--json", "--fit-from-push", push, "--quiet")
+        assert r.returncode == 0, r.stderr
+        assert json.loads(r.stdout)["parameters"]["fit_pressure_kpa"] == pytest.approx(kpa)
+    for bad in (["--fit-from-push", "0"], ["--fit-from-push", "2", "--fit-pressure", "20"]):
+        r = cli("sim", path, "--engine", "static", *bad)
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "--fit-from-push" in cli("sim", path, "--fit-from-push", "0").stderr

@@ -1,4 +1,5 @@
-"""`dissect fab PUZZLE.json --printer NAME -o DIR`: a puzzle -> a print job."""
+"""`dissect fab PUZZLE.json --printer NAME -o DIR`: a puzzle -> a print job;
+`dissect fab --calibration --printer NAME -o DIR`: the fit calibration print."""
 
 NAME = "fab"
 HELP = "turn a puzzle into print-ready pieces, plates and G-code for a printer"
@@ -8,8 +9,23 @@ DESCRIPTION = (
     "least support, pieces packed onto build plates, and G-code per plate when prusa-slicer is "
     "on PATH. Writes DIR/pieces/piece_NN.stl, DIR/assembled/<form>.3mf, DIR/plate_K.3mf, "
     "DIR/plate_K.gcode and DIR/manifest.json (docs/fab.md). Exit 2 on bad input (a puzzle that "
-    "`dissect verify` rejects, unless --no-verify), with nothing written."
+    "`dissect verify` rejects, unless --no-verify), with nothing written. With --calibration "
+    "instead of a puzzle: pegs in slots at clearances around --clearance, to measure the fit "
+    "pressure of `dissect sim` (DIR/calibration.md says how)."
 )
+
+# Options that have no meaning for the calibration print:
+# (option, its dest, its value when not given, why)
+NOT_WITH_CALIBRATION = [
+    ("--voxel-size", "voxel_size_mm", None, "the calibration pegs have a fixed size"),
+    (
+        "--no-labels",
+        "no_labels",
+        False,
+        "the calibration pegs are told apart by their engraved clearances",
+    ),
+    ("--no-verify", "no_verify", False, "there is no puzzle to verify"),
+]
 
 
 def configure(p):
@@ -18,9 +34,21 @@ def configure(p):
 
     p.add_argument(
         "puzzle",
+        nargs="?",
+        default=None,
         type=opt.nonempty("puzzle file name"),
         metavar="PUZZLE.json",
-        help="puzzle file (or a directory holding puzzle.json)",
+        help="puzzle file (or a directory holding puzzle.json); not with --calibration",
+    )
+    p.add_argument(
+        "--calibration",
+        action="store_true",
+        help=(
+            "write the fit calibration print instead of a puzzle's: a 10 mm square peg in a "
+            "slot per clearance (--clearance -0.05, +0, +0.05, +0.1 mm), engraved with it, on one "
+            "plate, with DIR/calibration.json and DIR/calibration.md, the instructions for "
+            "measuring the fit pressure of `dissect sim --fit-pressure` (docs/fab.md)"
+        ),
     )
     p.add_argument(
         "--printer",
@@ -84,7 +112,29 @@ def configure(p):
     add_no_verify(p)
 
 
+def check_calibration_options(args) -> None:
+    """InputError for a combination of options that makes no sense: a puzzle
+    with --calibration or none without it, or an option the calibration print
+    has no use for."""
+    from dissect.core.errors import InputError
+
+    if not args.calibration:
+        if args.puzzle is None:
+            raise InputError("give a puzzle file (PUZZLE.json), or --calibration for the fit print")
+        return
+    if args.puzzle is not None:
+        raise InputError(
+            f"--calibration makes its own print and takes no puzzle file (got {args.puzzle})"
+        )
+    for flag, dest, unset, why in NOT_WITH_CALIBRATION:
+        if getattr(args, dest) != unset:
+            raise InputError(f"{flag} does not go with --calibration: {why}")
+
+
 def run(args) -> int:
+    check_calibration_options(args)
+    if args.calibration:
+        return run_calibration(args)
     from dissect.core.io import check_output_dir
     from dissect.core.progress import Progress
     from dissect.fab.pipeline import run_fab
@@ -132,4 +182,47 @@ def run(args) -> int:
     print(line)
     if manifest["slicer"]["note"]:
         print(f"  note: {manifest['slicer']['note']}")
+    return 0
+
+
+def run_calibration(args) -> int:
+    from dissect.core.fitcal import G_N_PER_GRAM
+    from dissect.core.progress import Progress
+    from dissect.fab.calibration import run_calibration as calibrate
+
+    prog = Progress("fab", quiet=args.quiet)
+
+    def progress(done, total, note):
+        prog.total = total
+        prog.update(done, note)
+
+    doc = calibrate(
+        args.printer,
+        args.output,
+        clearance_mm=args.clearance_mm,
+        slicer_config=args.slicer_config,
+        label_depth_mm=args.label_depth_mm,
+        gcode=not args.no_gcode,
+        progress=progress,
+    )
+    prog.close("done")
+    peg = doc["peg"]
+    cs = ", ".join(f"{p['clearance_mm']:g}" for p in doc["pegs"])
+    print(
+        f"wrote {args.output}: {len(doc['pegs'])} pegs in slots (clearance {cs} mm) on 1 plate "
+        f"for {doc['printer_name']}"
+    )
+    grams = peg["push_n_at_reference"] / G_N_PER_GRAM
+    print(
+        f"  peg {peg['section_mm'][0]:g} x {peg['section_mm'][1]:g} x {peg['length_mm']:g} mm in a "
+        f"{peg['slot_length_mm']:g} mm slot: {peg['clamped_area_mm2']:g} mm2 clamped; at "
+        f"{doc['reference_fit_pressure_kpa']:g} kPa and friction {doc['friction']:g} it takes "
+        f"{peg['push_n_at_reference']:g} N ({grams:.0f} g on a scale) to push through"
+    )
+    pl = doc["plates"][0]
+    if pl["gcode"]:
+        print(f"  plate 1: {pl['gcode']}: {pl['print_time']}, {pl['filament_g']:g} g")
+    if doc["slicer"]["note"]:
+        print(f"  note: {doc['slicer']['note']}")
+    print(f"  how to measure and what to do with it: {args.output}/calibration.md")
     return 0

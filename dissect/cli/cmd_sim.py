@@ -121,6 +121,15 @@ def configure(p):
             help=text,
         )
     p.add_argument(
+        "--fit-from-push",
+        dest="push_n",
+        type=opt.number(0, 1000, lo_open=True),
+        default=None,
+        metavar="NEWTONS",
+        help="the fit pressure from a measured push: the force (N) that slides the peg of "
+        "`dissect fab --calibration` out of its slot (instead of --fit-pressure; docs/fab.md)",
+    )
+    p.add_argument(
         "--engine",
         choices=("both", "dynamic", "static"),
         default="both",
@@ -150,6 +159,8 @@ def configure(p):
 
 
 def _params(args):
+    from dissect.core.errors import InputError
+    from dissect.core.fitcal import fit_pressure_from_peg_push
     from dissect.sim.model import SimParams
 
     kw = {"drop_height_m": float(args.drop_height), "drops": int(args.drops)}
@@ -159,6 +170,13 @@ def _params(args):
         v = getattr(args, flag.lstrip("-").replace("-", "_"))
         if v is not None:
             kw[field] = float(v)
+    if args.push_n is not None:
+        if args.fit_pressure is not None:
+            raise InputError("give the fit as a pressure or as a push, not both")
+        mu = kw.get("friction", SimParams().friction)
+        if mu <= 0:
+            raise InputError("a push says nothing at `friction` 0")
+        kw["fit_pressure_kpa"] = fit_pressure_from_peg_push(float(args.push_n), mu)
     return SimParams().but(**kw)
 
 
@@ -202,7 +220,7 @@ def summary_lines(rep: dict) -> list[str]:
             lines.append(f"  {line}")
     p = rep["parameters"]
     lines.append(
-        f"friction {p['friction']}, fit pressure {p['fit_pressure_kpa']} kPa, "
+        f"friction {p['friction']}, fit pressure {p['fit_pressure_kpa']:.4g} kPa, "
         f"tolerance {p['tolerance_voxels']} voxel / {p['tolerance_deg']} deg, seed {p['seed']}"
         + ("; strict" if rep["strict"] else "")
     )

@@ -65,6 +65,7 @@ OUTPUT_MARKERS = (
     "sim.json",
     "manual.json",
     "voxelization.json",
+    "calibration.json",
 )
 
 
