@@ -123,10 +123,12 @@ def _one(args):
     return rows
 
 
-def jobs(dirs, drops, dt):
-    out = [(label, puz, ov, drops, dt) for label, puz, ov, _ in controls()]
-    for p in sorted((ROOT / "tests" / "data").glob("*.json")):
-        out.append((f"tests/data/{p.stem}", str(p), {}, drops, dt))
+def jobs(dirs, drops, dt, only_dirs=False):
+    out = []
+    if not only_dirs:
+        out = [(label, puz, ov, drops, dt) for label, puz, ov, _ in controls()]
+        for p in sorted((ROOT / "tests" / "data").glob("*.json")):
+            out.append((f"tests/data/{p.stem}", str(p), {}, drops, dt))
     for d in dirs:
         for p in sorted(Path(d).glob("*/puzzle.json")):
             out.append((p.parent.name, str(p), {}, drops, dt))
@@ -197,8 +199,13 @@ def main():
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--json", metavar="FILE", help="write the rows")
     ap.add_argument("--time-step", type=float, default=0.001, help="engine time step, s")
+    ap.add_argument(
+        "--only-dirs",
+        action="store_true",
+        help="only the puzzles in DIRs (no controls, tests/data)",
+    )
     a = ap.parse_args()
-    todo = jobs(a.dirs, a.drops, a.time_step)
+    todo = jobs(a.dirs, a.drops, a.time_step, a.only_dirs)
     rows = []
     with ProcessPoolExecutor(a.jobs) as ex:
         for r in ex.map(_one, todo):
