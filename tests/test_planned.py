@@ -123,8 +123,42 @@ def test_unsatisfiable_plans_end_in_no_solution():
     b = np.zeros((1, 1, 5), bool)
     b[0, 0, :] = True
     inp = _models(a, b, 4)
-    with pytest.raises(NoSolution):
-        planned.design(inp, Params.default(pieces=4, time_limit_s=30).but(plans=1))
+    with pytest.raises(NoSolution) as err:
+        planned.design(inp, Params.default(pieces=4, time_limit_s=30).but(plans=2))
+    # the exception carries what each plan tried and why it gave no puzzle (report.json's plan)
+    rows = err.value.plan["attempts"]
+    assert [r["attempt"] for r in rows] == [1, 2]
+    assert all(r["why"] for r in rows) and all("outcome" in r for r in rows)
+    assert planned.failure_summary(err.value.plan).startswith("plan 1: ")
+
+
+def test_a_failed_design_reports_its_plans(tmp_path):
+    """A design that finds no puzzle writes DIR/partial/report.json with the plans,
+    their formulas and conflicts and why each failed, and says so in one line."""
+    from dissect.solver.design.designer import design_models
+
+    class _V:
+        def __init__(self, name, occ):
+            self.name, self.occupancy = name, occ
+            self.noticeability = boundary(occ).astype(float)
+            self.voxels, self.boundary_voxels = int(occ.sum()), int(boundary(occ).sum())
+
+    # pieces of a bar one voxel thick slide off sideways: no plan can interlock them
+    a = np.zeros((12, 1, 1), bool)
+    a[:, 0, 0] = True
+    b = np.zeros((1, 1, 12), bool)
+    b[0, 0, :] = True
+    res = design_models(
+        _V("a", a), _V("b", b), Params.default(pieces=3, time_limit_s=60).but(plans=2)
+    )
+    assert res.puzzle is None and res.failure.startswith("no plan gave a puzzle: plan 1: ")
+    rep = res.report
+    assert rep["failure"] == res.failure and "search" not in rep  # the tree's counters are not ours
+    assert len(rep["plan"]["attempts"]) == 2 and all(r["why"] for r in rep["plan"]["attempts"])
+    from dissect.solver.outputs import write_run
+
+    write_run(tmp_path / "out", None, rep)
+    assert json.loads((tmp_path / "out" / "partial" / "report.json").read_text())["plan"]
 
 
 @pytest.mark.slow

@@ -118,7 +118,7 @@ def design_models(
             state = search(inp, initial_state(inp), params, stats, progress)
     except (TimeLimit, NoSolution) as exc:
         timings["construction"] = time.perf_counter() - t0
-        report.update(seconds=timings, search=stats.to_dict())
+        report.update(seconds={k: round(v, 3) for k, v in timings.items()})
         why = (
             "the time limit ran out"
             if isinstance(exc, TimeLimit)
@@ -126,7 +126,16 @@ def design_models(
             if params.method == "plan"
             else "the construction tree was exhausted without a valid puzzle"
         )
-        return DesignResult(None, report, partial=exc.best, failure=why, models=(a, b))
+        if params.method == "plan":  # what each plan tried and why it gave no puzzle
+            report["plan"] = getattr(exc, "plan", {"attempts": []})
+            detail = planned.failure_summary(report["plan"])
+            report["failure"] = f"{why}: {detail}" if detail else why
+        else:
+            report["search"] = stats.to_dict()
+            report["failure"] = why
+        return DesignResult(
+            None, report, partial=exc.best, failure=report["failure"], models=(a, b)
+        )
     timings["construction"] = time.perf_counter() - t0
     before = [_form_stats(state, inp, k) for k in (0, 1)]
     t1 = time.perf_counter()

@@ -532,6 +532,10 @@ def design(inp, params, progress=None) -> tuple[State, dict]:
         attempts.append(row)
         if len(plan.seeds) < inp.m:
             row["outcome"] = f"only {len(plan.seeds)} seed pairs"
+            row["why"] = (
+                f"the common chunks of the two shapes gave {len(plan.seeds)} seed pairs for "
+                f"{inp.m} pieces"
+            )
             continue
         tell(0, f"plan {attempt + 1}: {len(plan.chunks)} common chunks, building the formula")
         stats = SolveStats()
@@ -557,7 +561,11 @@ def design(inp, params, progress=None) -> tuple[State, dict]:
             )
         except Deadline:
             row.update(stats.to_dict(), outcome="time limit")
-            raise TimeLimit(None) from None
+            row["why"] = (
+                f"the time limit ran out in the first search, after {stats.conflicts} conflicts "
+                f"of {pp.first_conflicts} ({stats.clauses} clauses)"
+            )
+            raise _failed(TimeLimit(None), attempts) from None
         row.update(
             {k: (round(v, 3) if isinstance(v, float) else v) for k, v in stats.to_dict().items()}
         )
@@ -565,6 +573,26 @@ def design(inp, params, progress=None) -> tuple[State, dict]:
         spent[1] += stats.steps
         if state is not None:
             return state, {"attempts": attempts}
+        row["why"] = {
+            "unsatisfiable": f"no puzzle exists for this plan: the solver proved it after "
+            f"{stats.conflicts} conflicts ({stats.clauses} clauses)",
+            "conflict budget": f"no puzzle found within the budget of {pp.first_conflicts} "
+            f"conflicts ({stats.clauses} clauses)",
+        }.get(stats.outcome, stats.outcome)
         if time.monotonic() > deadline:
-            raise TimeLimit(None)
-    raise NoSolution(None)
+            raise _failed(TimeLimit(None), attempts)
+    raise _failed(NoSolution(None), attempts)
+
+
+def _failed(exc: Exception, attempts: list) -> Exception:
+    """The search's exception carrying the report's `plan` section: every plan
+    tried, its formula, conflicts and why it gave no puzzle (report.json)."""
+    exc.plan = {"attempts": attempts}
+    return exc
+
+
+def failure_summary(plan: dict) -> str:
+    """One line of why the plans gave no puzzle, for the error message."""
+    rows = plan.get("attempts") or []
+    parts = [f"plan {r['attempt']}: {r.get('why', r.get('outcome', '?'))}" for r in rows]
+    return "; ".join(parts)
