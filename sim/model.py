@@ -16,15 +16,16 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from dissect.core.faces import FaceGroups, face_groups, hull_corners
+from dissect.core.protocol import Protocol
 
 from .geometry import MassProperties, mass_properties, merge_boxes
 
-# PLA-on-PLA static friction of FDM prints: 0.12-0.38 depending on how the
-# filament lines of the two faces cross (Santana, Lino Alves, Sabino Netto,
-# Proc. IMechE Part L, 2020, doi:10.1177/1464420720978997, inclined-plane tests).
-# 0.25 is the middle of that range.
-DEFAULT_FRICTION = 0.25
-PLA_DENSITY_G_CM3 = 1.24
+# The tests' protocol and the print's physics are declared once, in
+# dissect.core.protocol (friction: the middle of the 0.12-0.38 measured for
+# FDM-printed PLA, docs/sim.md); SimParams takes its defaults from there.
+_P = Protocol()
+DEFAULT_FRICTION = _P.friction
+PLA_DENSITY_G_CM3 = _P.density_g_cm3
 
 
 @dataclass(frozen=True)
@@ -34,7 +35,9 @@ class SimParams:
     friction: float = DEFAULT_FRICTION  # Coulomb coefficient of every contact pair
     density_g_cm3: float = PLA_DENSITY_G_CM3
     restitution: float = 0.2  # of a piece landing on the hard floor or the table
-    fit_pressure_kpa: float = 30.0  # snug-fit contact pressure on clamped faces (docs/sim.md)
+    fit_pressure_kpa: float = (
+        _P.fit_pressure_kpa
+    )  # snug-fit pressure on clamped faces (docs/sim.md)
     # The fit's friction lets go when a group of faces opens along its normal
     # (voxels) or the two pieces turn against each other (degrees): from the
     # first value on it holds less, from the second on not at all.
@@ -44,23 +47,23 @@ class SimParams:
     solver_iterations: int = 60  # sweeps per step at most (warm-started; most steps need few)
     position_iterations: int = 10  # sweeps of the penetration pass
     # shake
-    shake_hz: float = 5.0
-    shake_amplitude_mm: float = 10.0
+    shake_hz: float = _P.shake_hz
+    shake_amplitude_mm: float = _P.shake_amplitude_mm
     shake_seconds: float = 2.0  # per axis
     settle_s: float = 0.4  # at most, after the shaking, before the verdict
     # drop
-    drop_height_m: float = 0.8
+    drop_height_m: float = _P.drop_height_m
     drops: int = 8
     drop_settle_s: float = 0.8  # at most, after the impact
     # soft floor: a folded blanket on a hard floor, per m^2 of footprint. A
     # solid puzzle of 52-75 kg/m^2 of footprint from 80 cm: peak 43-34 g,
     # stopped within 19.5-25 mm, no bounce (docs/sim.md, "Floors and the table")
-    blanket_stiffness_pa_per_m: float = 8.0e5
-    blanket_damping_pa_s_per_m: float = 5.0e3  # while it is being squeezed
+    blanket_stiffness_pa_per_m: float = _P.blanket_stiffness_pa_per_m
+    blanket_damping_pa_s_per_m: float = _P.blanket_damping_pa_s_per_m  # while it is squeezed
     blanket_rebound_damping_pa_s_per_m: float = (
         3.0e4  # while it springs back: a blanket hardly bounces
     )
-    blanket_thickness_mm: float = 25.0
+    blanket_thickness_mm: float = _P.blanket_thickness_mm
     blanket_sheet_mass_ratio: float = (
         0.01  # the blanket's top layer that moves with the object, x its mass
     )

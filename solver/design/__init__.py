@@ -2,6 +2,7 @@
 
   plan         (ours) common chunks of both shapes, a seed pair per piece
   planned      (ours) the whole puzzle as one SAT formula, then improvement steps
+  steadiness   (ours) the static check of both forms, what the improvement steps climb
   params       the parameters of each step (frozen dataclasses; `Params.default()` is `dissect design`)
   metrics      5.1 compatibility, compactness, accessibility, noticeability
   coseeding    5.2 seed pairs, extraction directions, piece transform

@@ -13,10 +13,11 @@ import numpy as np
 
 from dissect.core.errors import InputError
 from dissect.core.grid import DIR_NAMES
+from dissect.core.protocol import Protocol
 from dissect.core.puzzle import Form, Piece, Placement, Puzzle, Step
 from dissect.core.verify import verify
 
-from . import planned
+from . import planned, steadiness
 from .params import Params
 from .postprocess import postprocess
 from .search import NoSolution, Stats, TimeLimit, make_inputs, search
@@ -113,7 +114,7 @@ def design_models(
     t0 = time.perf_counter()
     try:
         if params.method == "plan":
-            state, report["plan"] = planned.design(inp, params, progress)
+            state, report["plan"] = planned.design(inp, params, progress, voxel_mm=voxel_size_mm)
         else:
             state = search(inp, initial_state(inp), params, stats, progress)
     except (TimeLimit, NoSolution) as exc:
@@ -140,8 +141,23 @@ def design_models(
     before = [_form_stats(state, inp, k) for k in (0, 1)]
     t1 = time.perf_counter()
     rng = np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=(1,)))
+    keep = None
+    if params.method == "plan" and params.plan.steady:
+        proto = Protocol()
+        reference = steadiness.judge(state, voxel_size_mm, proto)
+        if 0 in reference.failing:  # a steady form is never traded for fewer holes
+
+            def keep(trial, reference=reference):
+                j = steadiness.judge(trial, voxel_size_mm, proto, reference)
+                return j is not None and j.keeps(reference)
+
     state, post = postprocess(
-        state, inp, params.post, rng, size_m=(params.tree.size_min_m, params.tree.size_max_m)
+        state,
+        inp,
+        params.post,
+        rng,
+        size_m=(params.tree.size_min_m, params.tree.size_max_m),
+        keep=keep,
     )
     timings["postprocess"] = time.perf_counter() - t1
     after = [_form_stats(state, inp, k) for k in (0, 1)]
@@ -176,6 +192,8 @@ def design_models(
         },
         verify={"valid": check["valid"], "reasons": check["reasons"][:10]},
     )
+    if params.method == "plan" and params.plan.steady:
+        report["steadiness"] = static_steadiness(puzzle, Protocol())
     if not check["valid"]:
         return DesignResult(
             None,
@@ -186,6 +204,49 @@ def design_models(
             models=(a, b),
         )
     return DesignResult(puzzle, report, state=state, models=(a, b))
+
+
+def static_steadiness(puzzle, proto) -> dict:
+    """report.json's `steadiness` of a designed puzzle: the static check of each
+    form under the tests' loads (dissect.core.statics; the simulation is not run
+    here: `dissect sim` or `dissect build` adds it)."""
+    from dissect.core import steadiness as summary
+    from dissect.core.protocol import static_loads
+    from dissect.core.statics import check as static_check
+
+    forms = []
+    for f in puzzle.forms:
+        rep = static_check(
+            f.labels,
+            proto.material(puzzle.voxel_size_mm),
+            static_loads(f.labels, puzzle.voxel_size_mm, proto),
+        )
+        fails = [
+            f"static {t['test']}: holds {t['capacity_g']:.2f} g"
+            for t in rep["tests"]
+            if not t["pass"]
+        ]
+        forms.append(
+            {
+                "name": f.name,
+                "steady": rep["steady"],
+                "static_steady": rep["steady"],
+                "dynamic_steady": None,
+                "static": rep,
+                "failures": fails,
+                "tests": [],
+            }
+        )
+    s = summary.summary(
+        {
+            "checks": ["static"],
+            "steady": all(x["steady"] for x in forms),
+            "forms": forms,
+            "parameters": {"fit_pressure_kpa": proto.fit_pressure_kpa, "friction": proto.friction},
+        }
+    )
+    s["note"] = "the static check only: `dissect sim` (or `dissect build`) also simulates it"
+    return s
 
 
 def _version() -> str:

@@ -153,11 +153,17 @@ class PlanParams:
     lns_pieces: int = 5  # ... pieces freed per step (one and its neighbours)
     lns_conflicts: int = 3000  # ... conflicts per step
     lns_patience: int = 50  # ... stop after this many steps without a gain
+    # the steps climb the static check of both forms first (design.steadiness):
+    # a step around a form's weakest group may add this share of the holes
+    steady: bool = True
+    steady_slack: float = 0.1
 
     def __post_init__(self):
         for name in ("rotations", "plans", "lns_pieces"):
             if getattr(self, name) < 1:
                 raise InputError(f"`{name}` {getattr(self, name)}: must be at least 1")
+        if not 0 <= self.steady_slack <= 1:
+            raise InputError(f"`steady_slack` {self.steady_slack}: must be between 0 and 1")
 
 
 GROUPS = (
@@ -313,6 +319,8 @@ _FORMAT_ORDER = (
     "lns_pieces",
     "lns_conflicts",
     "lns_patience",
+    "steady",
+    "steady_slack",
 )
 _GROUP_OF = {"pieces": "", "seed": "", "time_limit_s": "", "method": ""}
 _GROUP_OF.update(

@@ -326,6 +326,8 @@ class SolveStats:
     improved: int = 0
     stopped_by_deadline: bool = False
     outcome: str = ""
+    judged: int = 0  # candidates judged by the static check
+    steadiness: dict = field(default_factory=dict)  # first and final Judgement, trajectory
     trajectory: list = field(default_factory=list)  # (step, cost) after each improvement
 
     def to_dict(self) -> dict:
@@ -371,13 +373,21 @@ def solve(
     deadline: float,
     stats: SolveStats,
     progress=None,
+    steady=None,
 ) -> State | None:
     """A first model within `first_conflicts`, then up to `lns_steps` improvement
     steps, stopping after `patience` steps without a gain (see the module
     docstring). None when the formula is unsatisfiable or the budget ran out;
     raises Deadline when the clock stops the first search. progress(depth, note),
     when given, follows the work (`stats` is up to date): after each chunk of the
-    first search (depth 0), then after each improvement step (depth f.m)."""
+    first search (depth 0), then after each improvement step (depth f.m).
+
+    With `steady` (a Steadiness: judge(state) -> steadiness.Judgement and
+    weak(state, k) -> piece ids, and the holes a step may add), the steps climb
+    the static check first: while a form is not steady, every other step
+    re-solves the pieces around its weakest group, allowed `slack` more
+    noticeable deletions, and is kept when the check's deficit falls (or stays
+    and the holes shrink); a steady form is never traded for fewer holes."""
     from pysat.card import ITotalizer
     from pysat.solvers import Solver
 
@@ -407,50 +417,105 @@ def solve(
             return None
         cost = int(val[f.cost].sum()) if f.cost else 0
         stats.first_cost = stats.cost = cost
+        state = f.decode(val)
+        verdict = steady.judge(state) if steady else None
+        if verdict is not None:
+            stats.steadiness["first"] = verdict.to_dict()
         if progress:
-            progress(f.m, f"first puzzle, noticeable deletions {cost / NOTICE_STEPS:.1f}")
+            progress(
+                f.m,
+                f"first puzzle, noticeable deletions {cost / NOTICE_STEPS:.1f}" + _says(verdict),
+            )
         t1 = time.perf_counter()
         tot = ITotalizer(lits=f.cost, ubound=len(f.cost), top_id=f.top) if f.cost else None
         if tot is not None:
             s.append_formula(tot.cnf.clauses)
-        state = f.decode(val)
         last_gain = 0
         for step in range(lns_steps):
-            if cost == 0 or tot is None or step - last_gain >= patience:
+            unsteady = verdict is not None and verdict.deficit > 0
+            if step - last_gain >= patience or tot is None or (cost == 0 and not unsteady):
                 break
             if time.monotonic() > deadline:
                 stats.stopped_by_deadline = True
                 break
             stats.steps = step + 1
-            free = _neighbourhood(state, _centre(state, f.m, rng), lns_pieces, rng)
+            if unsteady and step % 2 == 0:
+                # around the group the fit holds worst, in the form that fails most
+                k = int(np.argmax(verdict.failing))
+                weak = steady.weak(state, k)
+                centre = int(weak[int(rng.integers(len(weak)))]) - 1
+                bound = cost + max(2, int(steady.slack * cost))
+            else:
+                centre, bound = _centre(state, f.m, rng), cost - 1
+            free = _neighbourhood(state, centre, lns_pieces, rng)
             fixed = [
                 lit if val[lit] else -lit
                 for j in range(f.m)
                 if j + 1 not in free
                 for lit in f.piece_literals(j)
             ]
+            limit = [-tot.rhs[bound]] if 0 <= bound < len(tot.rhs) else []
             s.conf_budget(lns_conflicts)
-            if s.solve_limited(assumptions=fixed + [-tot.rhs[cost - 1]]):
-                val = _values(s.get_model(), f.top)
-                cost = int(val[f.cost].sum())
-                state = f.decode(val)
-                stats.improved += 1
-                last_gain = step + 1
-                stats.trajectory.append((step + 1, cost))
+            if bound >= 0 and s.solve_limited(assumptions=fixed + limit):
+                v2 = _values(s.get_model(), f.top)
+                c2 = int(v2[f.cost].sum())
+                s2 = f.decode(v2)
+                better = c2 < cost
+                if verdict is not None:
+                    j2 = steady.judge(s2, verdict)  # None: the weakest fits rule it out
+                    stats.judged += 1
+                    better = (
+                        j2 is not None
+                        and j2.keeps(verdict)
+                        and (
+                            j2.deficit < verdict.deficit - 1e-9
+                            or (j2.deficit <= verdict.deficit + 1e-9 and c2 < cost)
+                        )
+                    )
+                if better:
+                    val, cost, state = v2, c2, s2
+                    if verdict is not None:
+                        verdict = j2
+                        stats.steadiness.setdefault("trajectory", []).append(
+                            (step + 1, round(verdict.deficit, 3), list(verdict.failing))
+                        )
+                    stats.improved += 1
+                    last_gain = step + 1
+                    stats.trajectory.append((step + 1, cost))
             if progress:
                 stats.conflicts = int(s.accum_stats().get("conflicts", 0))
                 progress(
                     f.m,
                     f"improving {step + 1}/{lns_steps}, noticeable deletions "
-                    f"{cost / NOTICE_STEPS:.1f}",
+                    f"{cost / NOTICE_STEPS:.1f}" + _says(verdict),
                 )
         stats.cost = cost
+        if verdict is not None:
+            stats.steadiness["final"] = verdict.to_dict()
         stats.conflicts = int(s.accum_stats().get("conflicts", 0))
         stats.improve_s = time.perf_counter() - t1
         stats.outcome = "puzzle"
         return state
     finally:
         s.delete()
+
+
+def _says(verdict) -> str:
+    """The progress note's words for a Judgement: loads failing, weakest fits."""
+    if verdict is None:
+        return ""
+    fits = " / ".join("-" if g is None else f"{g:.1f}" for g in verdict.weakest_g)
+    fails = " / ".join(str(n) for n in verdict.failing)
+    return f", static loads failing {fails}, weakest fit {fits} g"
+
+
+@dataclass
+class Steadiness:
+    """What the improvement steps judge candidates by (see `solve`)."""
+
+    judge: object  # (State, reference Judgement | None) -> steadiness.Judgement | None
+    weak: object  # (State, form k) -> piece ids of its weakest group
+    slack: float  # a steadiness step may add this share of the noticeable deletions
 
 
 def _values(model, top: int) -> np.ndarray:
@@ -495,16 +560,31 @@ def ball_radius(M: float) -> int:
     return min(int(np.ceil(1.5 * M ** (1 / 3))) + 1, BALL_RADIUS_MAX)
 
 
-def design(inp, params, progress=None) -> tuple[State, dict]:
+def design(inp, params, progress=None, voxel_mm: float = 8.0) -> tuple[State, dict]:
     """The planned design of `inp` (search.Inputs) under `params` (Params):
     up to `params.plan.plans` plans, each with new seeds and a ball one voxel
     wider, until one formula has a model. Returns the state and the report's
     `plan` section; raises search.TimeLimit / search.NoSolution (no partial).
-    progress(depth, PlanProgress) follows the phases and the work."""
+    progress(depth, PlanProgress) follows the phases and the work. voxel_mm:
+    the printed voxel edge, which the static check of the improvement steps
+    needs (a fit holds a piece by area, against its volume)."""
+    from dissect.core.protocol import Protocol
+
+    from . import steadiness
     from .plan import make_plan
     from .search import NoSolution, TimeLimit
 
     pp = params.plan
+    steady = None
+    if pp.steady:
+        proto = Protocol()
+        steady = Steadiness(
+            judge=lambda state, ref=None: steadiness.judge(state, voxel_mm, proto, ref),
+            weak=lambda state, k: steadiness.weak_pieces(
+                steadiness.labels_of(state, k), voxel_mm, proto
+            ),
+            slack=pp.steady_slack,
+        )
     deadline = time.monotonic() + params.time_limit_s
     lo = int(np.ceil(params.tree.size_min_m * inp.M))
     hi = int(np.floor(params.tree.size_max_m * inp.M))
@@ -558,6 +638,7 @@ def design(inp, params, progress=None) -> tuple[State, dict]:
                 deadline=deadline,
                 stats=stats,
                 progress=lambda depth, note: tell(depth, f"plan {attempt + 1}: {note}", stats),
+                steady=steady,
             )
         except Deadline:
             row.update(stats.to_dict(), outcome="time limit")

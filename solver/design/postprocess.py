@@ -154,9 +154,12 @@ def postprocess(
     *,
     size_m: tuple[float, float],
     deadline=None,
+    keep=None,
 ) -> tuple[State, PostStats]:
     """Returns the improved state and statistics (N_before / N_after per form).
-    size_m: the pieces' size bounds in units of M (the tree's size_min_m, size_max_m)."""
+    size_m: the pieces' size bounds in units of M (the tree's size_min_m, size_max_m).
+    keep(state) -> bool, when given, must also hold after a change (the planned
+    design keeps its steady forms steady: design.steadiness)."""
     import time
 
     checks = FormChecks(state, inp, size_m)
@@ -191,7 +194,11 @@ def postprocess(
                     continue
                 # a chain may swap one hole for another: keep only real gains
                 new_score = _hole_score(trial, inp)
-                if new_score < score - 1e-9 and checks.ok(trial, touched):
+                if (
+                    new_score < score - 1e-9
+                    and checks.ok(trial, touched)
+                    and (keep is None or keep(trial))
+                ):
                     state, score = trial, new_score
                     added += 1
                     break

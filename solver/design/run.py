@@ -96,8 +96,8 @@ def run_design(
 
 def _finish(res: DesignResult, models, vparams: dict, params: Params, out_dir) -> DesignResult:
     res.report["voxelization"] = vparams
-    if res.puzzle is not None:  # the design does not check steadiness; say so (build fills it in)
-        res.report["steadiness"] = steadiness.summary(None)
+    if res.puzzle is not None and "steadiness" not in res.report:
+        res.report["steadiness"] = steadiness.summary(None)  # nothing checked: say so
     write_run(
         out_dir,
         res.puzzle,

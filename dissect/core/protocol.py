@@ -1,0 +1,121 @@
+"""The steadiness tests' protocol and the static loads it puts on a form.
+
+One declaration of what the tests do (the paper's protocol, section 7: shaken,
+dropped 80 cm onto a blanket) and of the print's physics they assume (friction,
+the snug fit, PLA): `dissect sim` runs it (its SimParams take these defaults),
+and the designer judges its candidates by the static loads it implies
+(`static_loads`, checked by dissect.core.statics). docs/sim.md has where each
+value comes from.
+
+The static counterpart of each dynamic test: the same support and its largest
+load on every piece, in g (gravity is (0, 0, -1)):
+
+* `shake-held-{x,y,z}{+,-}`: held by the largest piece; gravity plus the
+  shake's peak acceleration (2 pi f)^2 A along +axis or -axis;
+* `shake-table-{x,y,z}{+,-}`: standing on a table; gravity plus the table's
+  peak, horizontally no more than mu g (beyond that the whole form slides on
+  the table), vertically only downwards (faster than 1 g up the form flies);
+* `drop-{x,y,z}{+,-}`: landing flat on that side onto the blanket; gravity plus
+  the blanket's peak deceleration for this form (`blanket_peak_g`).
+
+Units: g, mm, kg, s; +z up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .statics import Load, Material
+
+G_MM_S2 = 9806.65
+SIDES = ("+x", "-x", "+y", "-y", "+z", "-z")
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """The tests and the physics of the print (units in the names)."""
+
+    # PLA-on-PLA static friction of FDM prints: 0.12-0.38 depending on how the
+    # filament lines of the two faces cross (Santana, Lino Alves, Sabino Netto,
+    # Proc. IMechE Part L, 2020, doi:10.1177/1464420720978997); the middle
+    friction: float = 0.25
+    fit_pressure_kpa: float = 30.0  # the snug fit on clamped faces (docs/sim.md)
+    density_g_cm3: float = 1.24  # PLA
+    shake_hz: float = 5.0
+    shake_amplitude_mm: float = 10.0
+    drop_height_m: float = 0.8
+    # a folded blanket on a hard floor, per m^2 of footprint (docs/sim.md)
+    blanket_stiffness_pa_per_m: float = 8.0e5
+    blanket_damping_pa_s_per_m: float = 5.0e3  # while it is being squeezed
+    blanket_thickness_mm: float = 25.0
+
+    def material(self, voxel_mm: float) -> Material:
+        return Material(self.friction, self.fit_pressure_kpa, self.density_g_cm3, voxel_mm)
+
+
+def shake_peak_g(p: Protocol) -> float:
+    """Peak acceleration of the shake (the fade-in and out only lower it), g."""
+    return (2 * np.pi * p.shake_hz) ** 2 * p.shake_amplitude_mm / G_MM_S2
+
+
+def footprint_mm2(labels: np.ndarray, voxel_mm: float) -> float:
+    """The mean face area of the form's bounding box: the area a blanket meets."""
+    occ = np.argwhere(np.asarray(labels) > 0)
+    ext = (occ.max(0) - occ.min(0) + 1) * voxel_mm
+    return float((ext[0] * ext[1] + ext[1] * ext[2] + ext[0] * ext[2]) / 3)
+
+
+def blanket_peak_g(mass_kg: float, footprint: float, p: Protocol) -> float:
+    """Peak deceleration (g) of a rigid body of `mass_kg` over `footprint` mm^2
+    landing on the blanket from `drop_height_m`: the blanket's spring-damper per
+    m^2 of footprint, integrated until the body stops or the blanket is squeezed
+    through (then the spring's force at full squeeze; the hard floor's impact
+    beneath is not a load a static check can hold, the dynamic test judges it)."""
+    area = footprint * 1e-6
+    k = p.blanket_stiffness_pa_per_m * area  # N/m = mN/mm
+    c = p.blanket_damping_pa_s_per_m * area  # N s/m = mN s/mm
+    v = np.sqrt(2 * G_MM_S2 * p.drop_height_m * 1000.0)  # mm/s, downwards
+    x, dt, peak = 0.0, 1e-5, 0.0
+    while v > 0 and x < p.blanket_thickness_mm:
+        f = k * x + c * v  # mN, upwards
+        peak = max(peak, f / mass_kg)
+        v -= (f / mass_kg - G_MM_S2) * dt
+        x += v * dt
+    return peak / G_MM_S2
+
+
+def form_mass_kg(labels: np.ndarray, voxel_mm: float, p: Protocol) -> float:
+    return float((np.asarray(labels) > 0).sum() * p.density_g_cm3 * voxel_mm**3 * 1e-6)
+
+
+def static_loads(
+    labels: np.ndarray, voxel_mm: float, p: Protocol, tests=("shake", "drop")
+) -> list[Load]:
+    """The static counterparts of the test families `tests` (module docstring)."""
+    loads = []
+    if "shake" in tests:
+        a = shake_peak_g(p)
+        for ax, name in enumerate("xyz"):
+            for sign in (1, -1):
+                v = np.array([0.0, 0.0, -1.0])
+                v[ax] += sign * a
+                loads.append(Load(f"shake-held-{name}{'+' if sign > 0 else '-'}", "hand", tuple(v)))
+        h = min(a, p.friction)
+        for ax, name in enumerate("xyz"):
+            for sign in (1, -1):
+                v = np.array([0.0, 0.0, -1.0])
+                v[ax] += sign * (h if ax < 2 else a)
+                if v[2] >= 0:  # free flight: no load on the pieces
+                    continue
+                loads.append(
+                    Load(f"shake-table-{name}{'+' if sign > 0 else '-'}", "table", tuple(v))
+                )
+    if "drop" in tests:
+        peak = blanket_peak_g(form_mass_kg(labels, voxel_mm, p), footprint_mm2(labels, voxel_mm), p)
+        for d, name in enumerate(SIDES):
+            v = np.zeros(3)
+            v[d // 2] = (peak + 1.0) if d % 2 == 0 else -(peak + 1.0)
+            loads.append(Load(f"drop-{name[1]}{name[0]}", name, tuple(v)))
+    return loads
