@@ -7,8 +7,8 @@ from dissect.core.grid import boundary
 from dissect.solver.design.alignments import candidate_transforms
 from dissect.solver.design.endgame import EndTimeLimit, check_state, finish
 from dissect.solver.design.params import Params
-from dissect.solver.design.search import Stats, make_inputs, search
-from dissect.solver.design.state import DELETED, initial_state
+from dissect.solver.design.search import search
+from dissect.solver.design.state import DELETED, Stats, initial_state, make_inputs
 from dissect.solver.voxelize import VoxelModel
 
 

@@ -14,7 +14,7 @@ from dissect.solver.design import planned
 from dissect.solver.design.designer import to_puzzle
 from dissect.solver.design.params import Params
 from dissect.solver.design.plan import common_chunks, make_plan, share_pieces, spread_seeds
-from dissect.solver.design.search import make_inputs
+from dissect.solver.design.state import make_inputs
 
 
 def _models(a, b, m):
@@ -116,7 +116,7 @@ def test_same_seed_same_pieces():
 
 def test_unsatisfiable_plans_end_in_no_solution():
     """Four pieces of at least 0.6 M voxels cannot share two tiny bars."""
-    from dissect.solver.design.search import NoSolution
+    from dissect.solver.design.state import NoSolution
 
     a = np.zeros((5, 1, 1), bool)
     a[:, 0, 0] = True

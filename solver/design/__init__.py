@@ -12,7 +12,8 @@
   search       5.4 construction tree with backtracking
   endgame      5.4 (our extension) the last pieces as one SAT formula
   postprocess  5.5 adding deleted boundary voxels back
-and the plumbing: state (the construction state), alignments (FFT overlap
+and the plumbing: state (the construction state and the types every designer shares:
+`make_inputs`, `Stats`, `TimeLimit`, `NoSolution`), alignments (FFT overlap
 of two volumes), designer (`design_models`: voxel models -> puzzle), run
 (`run_design`: meshes -> files), portfolio (seeds in parallel, in processes
 or on Ray: `PortfolioParams`, `design_portfolio`).

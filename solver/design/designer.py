@@ -19,8 +19,8 @@ from dissect.core.verify import verify
 from . import planned
 from .params import Params
 from .postprocess import postprocess
-from .search import NoSolution, Stats, TimeLimit, make_inputs, search
-from .state import DELETED, State, initial_state
+from .search import search
+from .state import DELETED, NoSolution, State, Stats, TimeLimit, initial_state, make_inputs
 
 MIN_PIECE_VOXELS = 4
 

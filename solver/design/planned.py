@@ -502,7 +502,7 @@ def design(inp, params, progress=None) -> tuple[State, dict]:
     `plan` section; raises search.TimeLimit / search.NoSolution (no partial).
     progress(depth, PlanProgress) follows the phases and the work."""
     from .plan import make_plan
-    from .search import NoSolution, TimeLimit
+    from .state import NoSolution, TimeLimit
 
     pp = params.plan
     deadline = time.monotonic() + params.time_limit_s

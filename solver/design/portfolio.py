@@ -45,7 +45,7 @@ from dissect.core.errors import InputError
 from .designer import DesignResult
 from .params import Params, _check_choice
 from .planned import CONFLICTS_PER_STEP, PlanProgress, work_steps
-from .search import Stats
+from .state import Stats
 
 Rule = Literal["first", "best"]
 RULES = get_args(Rule)

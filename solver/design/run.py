@@ -17,8 +17,7 @@ from dissect.solver.voxelize import form_names, voxelize_pair
 from .designer import DesignResult, check_request, design_models
 from .params import Params
 from .portfolio import PortfolioParams
-from .search import Stats
-from .state import DELETED
+from .state import DELETED, Stats
 
 
 def run_design(

@@ -16,8 +16,7 @@ the rest is deleted, and it is checked like the others.
 from __future__ import annotations
 
 import time
-from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,51 +30,17 @@ from .coseeding import candidates, column_tables, pair_seeds, rank_pairs, region
 from .metrics import accessibility, best_overlap, compactness, compatibility, seed_suitability
 from .params import Params
 from .stabilize import stabilize
-from .state import DELETED, Inputs, PieceRecord, State, Transform, gather
-
-
-class TimeLimit(Exception):
-    def __init__(self, best: State | None):
-        super().__init__("time limit")
-        self.best = best
-
-
-@dataclass
-class Stats:
-    nodes: int = 0
-    candidates: int = 0
-    accepted: int = 0
-    backtracks: int = 0
-    rejected: Counter = field(default_factory=Counter)
-    final_attempts: int = 0
-    endgame_attempts: int = 0
-    exact_end_attempts: int = 0
-    exact_end_conflicts: int = 0
-    coblocking_structures: int = 0
-    region_candidates: int = 0
-    region_valid: int = 0
-    seconds: Counter = field(default_factory=Counter)
-    depth_nodes: Counter = field(default_factory=Counter)
-    depth_valid: Counter = field(default_factory=Counter)
-
-    def to_dict(self) -> dict:
-        return {
-            "nodes_expanded": self.nodes,
-            "candidates_generated": self.candidates,
-            "candidates_valid": self.accepted,
-            "backtracks": self.backtracks,
-            "rejected": dict(sorted(self.rejected.items())),
-            "last_piece_attempts": self.final_attempts,
-            "endgame_attempts": self.endgame_attempts,
-            "exact_end_attempts": self.exact_end_attempts,
-            "exact_end_conflicts": self.exact_end_conflicts,
-            "coblocking_structures": self.coblocking_structures,
-            "region_candidates": self.region_candidates,
-            "region_valid": self.region_valid,
-            "seconds_by_step": {k: round(v, 3) for k, v in sorted(self.seconds.items())},
-            "nodes_by_depth": dict(sorted(self.depth_nodes.items())),
-            "valid_by_depth": dict(sorted(self.depth_valid.items())),
-        }
+from .state import (
+    DELETED,
+    Inputs,
+    NoSolution,
+    PieceRecord,
+    State,
+    Stats,
+    TimeLimit,
+    Transform,
+    gather,
+)
 
 
 @dataclass
@@ -674,25 +639,3 @@ def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=Non
             raise TimeLimit(best)
         stack.append((child, grandkids, 0, cpath))
     raise NoSolution(best)
-
-
-class NoSolution(Exception):
-    def __init__(self, best: State | None):
-        super().__init__("search exhausted")
-        self.best = best
-
-
-def make_inputs(occ0, occ1, notice0, notice1, m: int) -> Inputs:
-    from dissect.core.grid import boundary
-
-    occ = (occ0.astype(bool), occ1.astype(bool))
-    M = float(occ[0].sum()) / m
-    diag = tuple(float(np.linalg.norm(o.shape)) for o in occ)
-    return Inputs(
-        occ,
-        (notice0.astype(float), notice1.astype(float)),
-        m,
-        M,
-        diag,
-        (boundary(occ[0]), boundary(occ[1])),
-    )

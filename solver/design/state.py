@@ -9,15 +9,22 @@ Each has a label grid with codes
 A piece P_j maps model 0 to model 1 by a proper axis rotation plus an integer
 translation: p1 = rot @ p0 + t (Transform). Directions are indices into
 grid.DIR_NAMES; piece j moves out of model k along dirs[k].
+
+Also the types every designer shares (the paper's construction tree in
+design.search, the planned design, the seed portfolio, `dissect interlock`'s
+tree): `make_inputs` (what does not change during a design), `Stats` (the
+search statistics of report.json), and the two ways a design ends without a
+puzzle, `TimeLimit` and `NoSolution`, each carrying the deepest state reached.
 """
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from dissect.core.grid import DIR_VECTORS, rotate_direction
+from dissect.core.grid import DIR_VECTORS, boundary, rotate_direction
 
 EMPTY = -1
 DELETED = -2
@@ -63,6 +70,22 @@ class Inputs:
     boundary: tuple[np.ndarray, np.ndarray]  # boundary voxels of the originals
 
 
+def make_inputs(occ0, occ1, notice0, notice1, m: int) -> Inputs:
+    """The Inputs of a design of `m` pieces from two occupancy grids and their
+    noticeability N(v) (section 5.1); M is model 0's voxels per piece."""
+    occ = (occ0.astype(bool), occ1.astype(bool))
+    M = float(occ[0].sum()) / m
+    diag = tuple(float(np.linalg.norm(o.shape)) for o in occ)
+    return Inputs(
+        occ,
+        (notice0.astype(float), notice1.astype(float)),
+        m,
+        M,
+        diag,
+        (boundary(occ[0]), boundary(occ[1])),
+    )
+
+
 @dataclass
 class State:
     lab: list[np.ndarray]  # two int16 label grids
@@ -94,6 +117,63 @@ class State:
     @property
     def n(self) -> int:
         return len(self.pieces)
+
+
+class TimeLimit(Exception):
+    """The design's time ran out; `best` is the deepest state reached (or None)."""
+
+    def __init__(self, best: State | None):
+        super().__init__("time limit")
+        self.best = best
+
+
+@dataclass
+class Stats:
+    """What a construction search did (report.json's `search`, by `to_dict`);
+    `seconds` are wall-clock seconds per step."""
+
+    nodes: int = 0
+    candidates: int = 0
+    accepted: int = 0
+    backtracks: int = 0
+    rejected: Counter = field(default_factory=Counter)
+    final_attempts: int = 0
+    endgame_attempts: int = 0
+    exact_end_attempts: int = 0
+    exact_end_conflicts: int = 0
+    coblocking_structures: int = 0
+    region_candidates: int = 0
+    region_valid: int = 0
+    seconds: Counter = field(default_factory=Counter)
+    depth_nodes: Counter = field(default_factory=Counter)
+    depth_valid: Counter = field(default_factory=Counter)
+
+    def to_dict(self) -> dict:
+        return {
+            "nodes_expanded": self.nodes,
+            "candidates_generated": self.candidates,
+            "candidates_valid": self.accepted,
+            "backtracks": self.backtracks,
+            "rejected": dict(sorted(self.rejected.items())),
+            "last_piece_attempts": self.final_attempts,
+            "endgame_attempts": self.endgame_attempts,
+            "exact_end_attempts": self.exact_end_attempts,
+            "exact_end_conflicts": self.exact_end_conflicts,
+            "coblocking_structures": self.coblocking_structures,
+            "region_candidates": self.region_candidates,
+            "region_valid": self.region_valid,
+            "seconds_by_step": {k: round(v, 3) for k, v in sorted(self.seconds.items())},
+            "nodes_by_depth": dict(sorted(self.depth_nodes.items())),
+            "valid_by_depth": dict(sorted(self.depth_valid.items())),
+        }
+
+
+class NoSolution(Exception):
+    """Every branch failed without a puzzle; `best` is the deepest state reached."""
+
+    def __init__(self, best: State | None):
+        super().__init__("search exhausted")
+        self.best = best
 
 
 def initial_state(inp: Inputs) -> State:

@@ -19,8 +19,15 @@ from __future__ import annotations
 import numpy as np
 
 from dissect.solver.design.params import Params
-from dissect.solver.design.search import NoSolution, Stats, TimeLimit, make_inputs, search
-from dissect.solver.design.state import DELETED, initial_state
+from dissect.solver.design.search import search
+from dissect.solver.design.state import (
+    DELETED,
+    NoSolution,
+    Stats,
+    TimeLimit,
+    initial_state,
+    make_inputs,
+)
 
 
 class TreeFailure(Exception):
