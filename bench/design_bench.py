@@ -188,8 +188,8 @@ def fill_hold(rows: list[dict], keep: Path) -> None:
     kept puzzle (keep/PAIR-sSEED/puzzle.json), as `dissect sim` does by default."""
     sys.path.insert(0, str(ROOT))
     from dissect.core.puzzle import load
-    from dissect.sim.model import SimParams
-    from dissect.sim.runner import hold_report
+    from dissect.sim.params import SimParams
+    from dissect.sim.simulation import hold_report
 
     for r in rows:
         p = keep / f"{r['pair']}-s{r['seed']}" / "puzzle.json"

@@ -72,7 +72,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from dissect.core.puzzle import load
-    from dissect.fab.pipeline import run_fab
+    from dissect.fab import fabricate
+    from dissect.fab.params import FabParams
 
     puzzle = load(args.puzzle) if args.puzzle else default_puzzle()
     times = []
@@ -87,13 +88,12 @@ def main(argv=None) -> int:
 
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            man = run_fab(
+            man = fabricate(
                 puzzle,
                 args.printer,
                 Path(tmp) / "out",
-                voxel_size_mm=args.voxel_size,
+                FabParams(voxel_size_mm=args.voxel_size, gcode=not args.no_gcode),
                 progress=progress,
-                gcode=not args.no_gcode,
             )
             dt = time.perf_counter() - t0
         times.append(dt)

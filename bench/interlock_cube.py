@@ -2,10 +2,10 @@
 size (or within one voxel), generalized vs recursive interlocking.
 
 For m = 6..12, both models, 5 seeds each, a time limit per run: how many
-runs found a puzzle (checked by solver.verify, the checker behind `dissect
+runs found a puzzle (checked by dissect.core.verify, the checker behind `dissect
 verify`; recursive results must also pass its recursive-interlocking test)
 and the median seconds of those that did. Also the paper's construction
-tree (solver.search through solver.interlock_tree) on the same requests.
+tree (dissect.solver.design.search through dissect.solver.interlock.tree) on the same requests.
 After the first m at which every run of a (model, method) fails, larger m
 are not run for it (marked "not run").
 
@@ -30,7 +30,8 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 from dissect.core.verify import verify  # noqa: E402
-from dissect.solver.interlock.search import Request, interlock, to_puzzle  # noqa: E402
+from dissect.solver.interlock.methods import interlock, to_puzzle  # noqa: E402
+from dissect.solver.interlock.request import Request  # noqa: E402
 from dissect.solver.interlock.shape import primitive  # noqa: E402
 
 HEADING = "## Interlocking 4x4x4 cube (paper Figure 16) — `bench/interlock_cube.py`"
@@ -168,7 +169,7 @@ def write_docs(text: str, runs, args, total: float) -> None:
 Each cell: runs that found a valid puzzle out of {args.seeds} seeds, and the median seconds
 of those (wall clock, encoding included). Pieces of equal size or within one voxel (`--equal`),
 {args.time_limit:g} s per exact run, {args.tree_time_limit:g} s per tree run. Every puzzle is
-checked by `solver.verify`; recursive ones must also pass its recursive-interlocking test
+checked by `dissect.core.verify`; recursive ones must also pass its recursive-interlocking test
 (every intermediate assembly has a single key). The machine's 2 cores were shared with other
 work during the run (load average about 3-4), so seconds are pessimistic.
 
@@ -176,7 +177,7 @@ work during the run (load average about 3-4), so seconds are pessimistic.
 
 Largest m found here: generalized {lg[("generalized", "exact")]} (exact), recursive
 {lg[("recursive", "exact")]} (exact), generalized {lg[("generalized", "tree")]} (the paper's
-construction tree through `solver.search`). Paper: generalized up to m = 10 and recursive up to
+construction tree through `dissect.solver.design.search`). Paper: generalized up to m = 10 and recursive up to
 m = 8 within 48 h each (Figure 16; m = 6..10 tried). DESIA (Wang, Song, Pauly 2018,
 conventional interlocking): 7 / 8 / 9 parts in 0.3 s / 12 s / 1.13 h, no more than 9. Total
 benchmark time {total / 60:.0f} min. Method and encoding: docs/interlock.md.

@@ -56,8 +56,9 @@ def _one(args):
     from dissect.core.puzzle import load
     from dissect.core.statics import Material, StaticCheck
     from dissect.sim import scenarios
-    from dissect.sim.model import SimParams, build_form
-    from dissect.sim.runner import simulate
+    from dissect.sim.model import build_form
+    from dissect.sim.params import SimParams
+    from dissect.sim.simulation import simulate
     from dissect.sim.verdict import relative_motion
 
     puz = load(path_or_puzzle) if isinstance(path_or_puzzle, (str, Path)) else path_or_puzzle

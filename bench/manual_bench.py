@@ -1,6 +1,6 @@
 """Benchmark: the assembly manual of a 25-piece, two-form puzzle (target <= 60 s).
 
-Until the solver lands the puzzle is procedural (fab.manual.samples.peeled: a
+Until the solver lands the puzzle is procedural (dissect.manual.procedural.peeled: a
 box peeled into 25 slab pieces with a valid disassembly order, the second form
 the box rotated; not interlocking). Pass a puzzle.json to time a real one.
 
@@ -18,7 +18,7 @@ import numpy as np
 
 from dissect.core.puzzle import load
 from dissect.manual import write_manual
-from dissect.manual.samples import peeled
+from dissect.manual.procedural import peeled
 
 
 def main():

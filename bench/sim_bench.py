@@ -5,7 +5,7 @@ Until the solver produces designed puzzles, the puzzle is procedural and
 steady (so that its contacts persist through every test, the expensive
 case): a container with four tubes open along +x, each holding two
 nested-cups modules one behind the other (1 + 8 x 3 = 25 pieces, 2925
-voxels, generalized interlocking; checked with solver.verify).
+voxels, generalized interlocking; checked with dissect.core.verify).
 
 Usage: python bench/sim_bench.py [PUZZLE.json] [--form NAME] [--drops 8]
 Prints a per-test table and a markdown row for docs/benchmarks.md.
@@ -19,8 +19,8 @@ import time
 from dissect.core import samples
 from dissect.core.puzzle import load
 from dissect.core.verify import verify
-from dissect.sim.model import SimParams
-from dissect.sim.runner import simulate
+from dissect.sim.params import SimParams
+from dissect.sim.simulation import simulate
 
 
 def main():

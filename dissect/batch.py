@@ -32,7 +32,6 @@ import csv
 import io
 import itertools
 import json
-import math
 import re
 import tarfile
 import tempfile
@@ -41,43 +40,63 @@ from pathlib import Path
 
 from dissect.core.errors import InputError
 
-OPTIONS = {  # option: (type, default); None as default: required (or the build's default)
-    "name": (str, None),
-    "mesh_a": (str, None),
-    "mesh_b": (str, None),
-    "pieces": (int, None),
-    "printer": (str, None),
-    "resolution": (int, 16),
-    "up_a": (str, "z"),
-    "up_b": (str, "z"),
-    "seed": (int, 0),
-    "time_limit": (float, 600.0),
-    "voxel_size": (float, 8.0),
-    "method": (str, "plan"),
-    "clearance": (float, None),
-    "gif": (bool, False),
-    "drops": (int, 8),
-}
+# The options a [[job]] table takes besides those of the build's parameters
+# (`declared`): their type and default (None: required, or the build's default).
+OWN = {"name": (str, None), "mesh_a": (str, None), "mesh_b": (str, None), "printer": (str, None)}
 REQUIRED = ("mesh_a", "mesh_b", "pieces", "printer")
-AXES = ("x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z")
-# what `dissect build` accepts for each (its options' checks): lo, hi, lo open
-RANGES = {
-    "pieces": (2, None, False),
-    "resolution": (4, 64, False),
-    "seed": (0, 2**63 - 1, False),
-    "time_limit": (0, None, True),
-    "voxel_size": (0, 1000, True),
-    "clearance": (0, None, False),
-    "drops": (0, None, False),
-}
+# the order of the options in job.json
+ORDER = ("name", "mesh_a", "mesh_b", "pieces", "printer", "resolution", "up_a", "up_b", "seed")
+ORDER += ("time_limit", "voxel_size", "method", "clearance", "gif", "drops")
 EXPAND = ("pieces", "seed", "resolution")
 RECORD = "job.json"
-# a library parameter named in an error -> the TOML key that sets it
-KEYS = {"time_limit_s": "time_limit", "voxel_size_mm": "voxel_size", "clearance_mm": "clearance"}
 
 
-def _typed(key, value, where):
-    kind = OPTIONS[key][0]
+def declared() -> dict:
+    """TOML key -> (params dataclass, field) of the options that set a build
+    parameter: their kind, default and range are the field's
+    (dissect.core.params), so the batch refuses what the build would."""
+    from dissect.pipeline import BuildParams
+    from dissect.sim.params import SimParams
+    from dissect.solver.design.params import Params
+
+    return {
+        "pieces": (Params, "pieces"),
+        "resolution": (BuildParams, "resolution"),
+        "up_a": (BuildParams, "up_a"),
+        "up_b": (BuildParams, "up_b"),
+        "seed": (Params, "seed"),
+        "time_limit": (Params, "time_limit_s"),
+        "voxel_size": (BuildParams, "voxel_size_mm"),
+        "method": (Params, "method"),
+        "clearance": (BuildParams, "clearance_mm"),
+        "gif": (BuildParams, "gif"),
+        "drops": (SimParams, "drops"),
+    }
+
+
+def options() -> dict:
+    """Every option of a [[job]] table: (type, default); a default of None is
+    required (REQUIRED) or the build's own."""
+    from dissect.core.params import default_of, spec_of
+    from dissect.solver.design.params import DEFAULT_METHOD
+
+    out = dict(OWN)
+    for key, (cls, name) in declared().items():
+        spec = spec_of(cls, name, missing_ok=True)
+        default = None if key in REQUIRED else default_of(cls, name)
+        out[key] = (spec.kind if spec else type(default), default)
+    out["method"] = (str, DEFAULT_METHOD)  # `dissect build`'s, not the paper's
+    return {key: out[key] for key in ORDER}
+
+
+def _speak_keys(message: str) -> str:
+    """A library message with each `parameter` named by its TOML key."""
+    keys = {name: key for key, (_, name) in declared().items()}
+    return re.sub(r"`(\w+)`", lambda m: f"`{keys.get(m.group(1), m.group(1))}`", message)
+
+
+def _typed(key, value, where, kinds):
+    kind = kinds[key][0]
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
@@ -85,14 +104,26 @@ def _typed(key, value, where):
     return value
 
 
+def _check(job: dict, where: str) -> None:
+    """InputError for a value its parameter's declaration refuses."""
+    from dissect.core.params import spec_of
+
+    for key, (cls, name) in declared().items():
+        spec = spec_of(cls, name, missing_ok=True)
+        v = job[key]
+        if spec is None or v is None or spec.accepts(v):
+            continue
+        if spec.choices:
+            raise InputError(f"{where}: {key} = {v!r}: use one of {spec.named()}")
+        raise InputError(f"{where}: {key} = {v!r} should be {spec.bounds()}")
+
+
 def load_jobs(path) -> list[dict]:
     """The jobs of JOBS.toml, each a dict of every option (expanded lists,
     absolute mesh paths, a unique name). Raises InputError."""
     import tomllib
-    from typing import get_args
 
-    from dissect.solver.design.params import Method
-
+    kinds = options()
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
@@ -114,7 +145,7 @@ def load_jobs(path) -> list[dict]:
         where = f"{path} job {i}"
         merged = dict(defaults, **table)
         for key in merged:
-            if key not in OPTIONS:
+            if key not in kinds:
                 hint = (
                     " (a batch runs its jobs in parallel, one seed each: give `workers` to the batch)"
                     if key in ("jobs", "portfolio", "cluster")
@@ -127,36 +158,13 @@ def load_jobs(path) -> list[dict]:
         lists = {k: v if isinstance(v, list) else [v] for k, v in merged.items() if k in EXPAND}
         combos = list(itertools.product(*lists.values()))
         for combo in combos:
-            job = {k: default for k, (_, default) in OPTIONS.items()}
+            job = {k: default for k, (_, default) in kinds.items()}
             job.update(merged)
             job.update(zip(lists, combo))
             for key, value in list(job.items()):
                 if value is not None:
-                    job[key] = _typed(key, value, where)
-            for key, (lo, hi, lo_open) in RANGES.items():
-                v = job[key]
-                if v is None:
-                    continue
-                if (
-                    not math.isfinite(v)
-                    or v < lo
-                    or (lo_open and v == lo)
-                    or (hi is not None and v > hi)
-                ):
-                    want = f"{'>' if lo_open else '>='} {lo}" + (
-                        f" and <= {hi}" if hi is not None else ""
-                    )
-                    raise InputError(f"{where}: {key} = {v!r} should be {want}")
-            for key in ("up_a", "up_b"):
-                if str(job[key]).strip().lower() not in AXES:
-                    raise InputError(
-                        f"{where}: {key} = {job[key]!r}: use one of x, y, z, -x, -y, -z"
-                    )
-            if job["method"] not in get_args(Method):
-                raise InputError(
-                    f"{where}: method = {job['method']!r}: use one of "
-                    + ", ".join(get_args(Method))
-                )
+                    job[key] = _typed(key, value, where, kinds)
+            _check(job, where)
             for key in ("mesh_a", "mesh_b"):
                 p = Path(job[key]).expanduser()
                 job[key] = str(p if p.is_absolute() else (path.parent / p).resolve())
@@ -184,28 +192,18 @@ def load_jobs(path) -> list[dict]:
 def _params(job):
     """The BuildParams of a job."""
     from dissect.pipeline import BuildParams
-    from dissect.sim.model import SimParams
+    from dissect.sim.params import SimParams
     from dissect.solver.design.params import Params
 
-    design = Params.default(
-        pieces=job["pieces"], seed=job["seed"], time_limit_s=job["time_limit"], method=job["method"]
-    )
+    by = {BuildParams: {}, Params: {}, SimParams: {}}
+    for key, (cls, name) in declared().items():
+        by[cls][name] = job[key]
     return BuildParams(
-        design=design,
+        design=Params.default(**by[Params]),
         printer=job["printer"],
-        resolution=job["resolution"],
-        up_a=job["up_a"],
-        up_b=job["up_b"],
-        voxel_size_mm=job["voxel_size"],
-        clearance_mm=job["clearance"],
-        gif=job["gif"],
-        sim=SimParams(drops=job["drops"]),
+        sim=SimParams(**by[SimParams]),
+        **by[BuildParams],
     )
-
-
-def _speak_keys(message: str) -> str:
-    """A library message with each `parameter` named by its TOML key."""
-    return re.sub(r"`(\w+)`", lambda m: f"`{KEYS.get(m.group(1), m.group(1))}`", message)
 
 
 def _record(job: dict, res, failure) -> dict:

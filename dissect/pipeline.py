@@ -15,13 +15,20 @@ as it was.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from dissect.core.errors import DissectError, InputError
-from dissect.core.progress import Progress
-from dissect.solver.design.params import Params
-from dissect.solver.design.portfolio import PortfolioParams
+from dissect.core.params import check, like
+from dissect.core.progress import Progress, ProgressBar
+from dissect.fab.params import FabParams
+from dissect.sim.params import SimParams
+from dissect.solver.design.params import Params, ShapeParams
+
+if TYPE_CHECKING:  # the portfolio loads the designer; BuildParams stays light (the CLI reads it)
+    from dissect.core.puzzle import Puzzle
+    from dissect.solver.design.portfolio import PortfolioParams
 
 STAGES = ("design", "verify", "fab", "sim", "manual")
 
@@ -43,42 +50,52 @@ class BuildParams:
     edge, clearance; None: the profile's), whether the manual animates
     the reconfiguration, the design's seed portfolio (design.portfolio: more
     than one job runs seeds in parallel) and the simulator's parameters
-    (dissect.sim.model.SimParams; None: its defaults, with the printer
+    (dissect.sim.params.SimParams; None: its defaults, with the printer
     profile's measured `fit_pressure_kpa` when it has one)."""
 
     design: Params
     printer: str
-    resolution: int = 16
-    up_a: str = "z"
-    up_b: str = "z"
-    voxel_size_mm: float = 8.0
-    clearance_mm: float | None = None
+    resolution: int = like(ShapeParams, "resolution")
+    up_a: str = like(ShapeParams, "up_a")
+    up_b: str = like(ShapeParams, "up_b")
+    voxel_size_mm: float = like(ShapeParams, "voxel_size_mm")
+    clearance_mm: float | None = like(FabParams, "clearance_mm")
     gif: bool = False
-    portfolio: PortfolioParams = field(default_factory=PortfolioParams)
-    sim: object = None  # dissect.sim.model.SimParams | None
+    portfolio: PortfolioParams = field(default_factory=lambda: _one_seed())
+    sim: SimParams | None = None
+
+    def __post_init__(self):
+        check(self)
+
+
+def _one_seed() -> PortfolioParams:
+    """The default portfolio: one seed, in this process."""
+    from dissect.solver.design.portfolio import PortfolioParams
+
+    return PortfolioParams()
 
 
 @dataclass
 class BuildResult:
     seconds: dict = field(default_factory=dict)
-    puzzle: object = None
+    puzzle: Puzzle | None = None
     report: dict | None = None
     manifest: dict | None = None
     sim: dict | None = None
     manual: dict | None = None
 
 
-def _bar(stage: str, quiet: bool, watch=None) -> tuple[Progress, callable]:
+def _bar(stage: str, quiet: bool, watch=None) -> tuple[ProgressBar, Progress]:
+    """The stage's progress bar and the Progress callback that draws it (and tells `watch`)."""
     n = STAGES.index(stage) + 1
-    bar = Progress(f"[{n}/{len(STAGES)} {stage}]", quiet=quiet)
-    if watch:
-        watch(stage, 0, 0, "")
+    bar = ProgressBar(f"[{n}/{len(STAGES)} {stage}]", quiet=quiet)
+    if watch is None:
+        return bar, bar
+    watch(stage, 0, 0, "")
 
     def cb(done, total, note=""):
-        bar.total = total
-        bar.update(done, note=note)
-        if watch:
-            watch(stage, done, total, note)
+        bar(done, total, note)
+        watch(stage, done, total, note)
 
     return bar, cb
 
@@ -119,8 +136,6 @@ def build(
         )
     if bp.sim is None and prof.fit_pressure_kpa is not None:
         # the printer's measured fit (docs/fab.md, "Calibrating the fit") for the sim
-        from dissect.sim.model import SimParams
-
         bp = replace(bp, sim=SimParams(fit_pressure_kpa=float(prof.fit_pressure_kpa)))
     res = BuildResult()
     failure = None
@@ -156,10 +171,10 @@ def _stages(
     from dissect.core import steadiness
     from dissect.core.io import replaced_dir, write_json_atomic
     from dissect.core.verify import verify
-    from dissect.fab.pipeline import run_fab
+    from dissect.fab import fabricate
     from dissect.manual import write_manual
-    from dissect.sim.runner import simulate
-    from dissect.solver.design.run import run_design
+    from dissect.sim import simulate
+    from dissect.solver.design import design
 
     dp = bp.design
 
@@ -178,14 +193,11 @@ def _stages(
     many = bp.portfolio.many  # a portfolio shows one line per seed
     d = timed(
         "design",
-        lambda: run_design(
+        lambda: design(
             mesh_a,
             mesh_b,
             dp,
-            resolution=bp.resolution,
-            up_a=bp.up_a,
-            up_b=bp.up_b,
-            voxel_size_mm=bp.voxel_size_mm,
+            **{f.name: getattr(bp, f.name) for f in fields(ShapeParams)},
             out_dir=out,
             quiet=quiet or not many,
             progress=cb,
@@ -213,12 +225,11 @@ def _stages(
     bar, cb = _bar("fab", quiet, watch)
     res.manifest = timed(
         "fab",
-        lambda: run_fab(
+        lambda: fabricate(
             d.puzzle,
             bp.printer,
             out / "fab",
-            voxel_size_mm=bp.voxel_size_mm,
-            clearance_mm=bp.clearance_mm,
+            FabParams(voxel_size_mm=bp.voxel_size_mm, clearance_mm=bp.clearance_mm),
             progress=cb,
         ),
     )

@@ -1,7 +1,18 @@
 """The fab stage: puzzle.json + a printer profile -> printable solids, plates, 3MF/STL and G-code.
 
-`dissect.fab.pipeline.run_fab` is the entry point; docs/fab.md describes the
-rules (clearance, labels, orientation, plates, slicer).
-`dissect.fab.calibration.run_calibration` makes the fit calibration print
-(docs/fab.md, "Calibrating the fit").
+Entry points (docs/fab.md describes the rules: clearance, labels,
+orientation, plates, slicer):
+
+  fabricate(puzzle, printer_name, out_dir, ...) -> manifest   fab.printjob, `dissect fab`
+  calibrate(printer_name, out_dir, ...) -> calibration       fab.calibration, the fit
+                                                             calibration print ("Calibrating the fit")
+
+Imported on first use (dissect.core.lazy): the package itself stays light.
 """
+
+from dissect.core.lazy import entry_points
+
+__all__ = ["fabricate", "calibrate"]
+__getattr__, __dir__ = entry_points(
+    __name__, {"fabricate": ".printjob:fabricate", "calibrate": ".calibration:calibrate"}
+)

@@ -1,7 +1,7 @@
 """The fit calibration print: one peg in one slot per clearance, to measure how
 tightly a printer's pieces fit (docs/fab.md, "Calibrating the fit").
 
-    run_calibration(printer_name, out_dir, clearance_mm=None, ...) -> calibration dict
+    calibrate(printer_name, out_dir, clearance_mm=None, ...) -> calibration dict
 
 The peg and its holder are `dissect.core.fitcal`'s: a 10 x 10 x 20 mm peg in
 a 10 mm long, 10 mm square slot over a relief chamber, 400 mm^2 clamped (the
@@ -36,17 +36,18 @@ from dissect.core.io import (
     write_json_atomic,
     write_text_atomic,
 )
+from dissect.core.progress import Progress
 
 from . import manifest as fab_manifest
 from . import meshio, orient, plates, profiles, slicer
 from .calibration_text import instructions
-from .labels import DEFAULT_DEPTH_MM, FILL, MIN_DEPTH_MM, TextCutter, engrave, label_text
-from .pipeline import (
+from .labels import FILL, MIN_DEPTH_MM, TextCutter, engrave, label_text
+from .params import FabParams, clearance
+from .printjob import (
     _TURN,
     GAP_TOLERANCE_MM,
     _affine,
     _centred_mesh,
-    _check_number,
     _oriented_mesh,
     check_slicer_config,
     placement_affine,
@@ -140,16 +141,15 @@ def _one_plate(sizes: list[tuple], printer) -> list[plates.Slot]:
     return slots
 
 
-def validate(printer_name, out_dir, clearance_mm, slicer_config, label_depth_mm):
+def validate(printer_name, out_dir, params: FabParams):
     """Every input check, before any work: (printer, clearance, clearances, user_ini).
     Messages name the parameter, or the printer profile a default came from."""
+    if params.voxel_size_mm is not None:
+        raise InputError("`voxel_size_mm` does not apply: the calibration pegs have a fixed size")
+    if not params.labels:
+        raise InputError("`labels` cannot be off: the calibration pegs are told apart by them")
     printer = profiles.load(printer_name)
-    if clearance_mm is None:
-        c, c_what = printer.default_clearance_mm, f"the default clearance of printer {printer.key}"
-    else:
-        c, c_what = _check_number(clearance_mm, "`clearance_mm`"), "`clearance_mm`"
-    if c < 0:
-        raise InputError(f"{c_what} must be >= 0 mm, got {c:g}")
+    c, c_what = clearance(params, printer)
     cs = clearances(c)
     half = fitcal.CAL_VOXEL_MM / 2
     if cs[-1] >= half:
@@ -158,17 +158,17 @@ def validate(printer_name, out_dir, clearance_mm, slicer_config, label_depth_mm)
             f"{cs[-1]:g} mm, which must be below half its {fitcal.CAL_VOXEL_MM:g} mm grid "
             f"({half:g} mm)"
         )
-    depth = _check_number(label_depth_mm, "`label_depth_mm`")
+    depth = params.label_depth_mm
     deepest = max_label_depth_mm(cs[-1])
     if not MIN_DEPTH_MM <= depth <= deepest:
         raise InputError(
             f"`label_depth_mm` must be between {MIN_DEPTH_MM:g} and {deepest:g} mm for the "
             f"calibration print (its clearances are engraved), got {depth:g} mm"
         )
-    user_ini = check_slicer_config(printer, slicer_config)
+    user_ini = check_slicer_config(printer, params.slicer_config)
     _one_plate([_extent_mm(p.voxels) for p in _parts(cs)], printer)
-    check_output_dir(out_dir, inputs=[slicer_config, printer_name])
-    return printer, float(c), cs, user_ini
+    check_output_dir(out_dir, inputs=[params.slicer_config, printer_name])
+    return printer, c, cs, user_ini
 
 
 def _engrave(part: Part, cutter: TextCutter, depth_mm: float) -> None:
@@ -252,25 +252,25 @@ def measure_fit(holder: Part, peg: Part) -> dict:
     }
 
 
-def run_calibration(
+def calibrate(
     printer_name: str,
     out_dir,
+    params: FabParams | None = None,
     *,
-    clearance_mm: float | None = None,
-    slicer_config=None,
-    label_depth_mm: float = DEFAULT_DEPTH_MM,
-    gcode: bool = True,
-    progress=None,
+    progress: Progress | None = None,
 ) -> dict:
     """Write the fit calibration print for `printer_name` into `out_dir`
-    (module docstring): pieces/<part>.stl, plate_1.3mf (+ plate_1.ini and
-    plate_1.gcode when PrusaSlicer runs), calibration.json (returned) and
-    calibration.md. InputError for bad input (nothing written), RunFailure
-    when slicing fails."""
-    printer, c, cs, user_ini = validate(
-        printer_name, out_dir, clearance_mm, slicer_config, label_depth_mm
-    )
-    exe = slicer.find() if (gcode and printer.sliceable) else None
+    (module docstring) with `params` (FabParams: the clearance the pegs are
+    printed around, the engraving depth, slicing; its voxel size and labels
+    are the print's own, so it refuses them): pieces/<part>.stl, plate_1.3mf
+    (+ plate_1.ini and plate_1.gcode when PrusaSlicer runs), calibration.json
+    (returned) and calibration.md. InputError for bad input (nothing
+    written), RunFailure when slicing fails."""
+    params = params or FabParams()
+    label_depth_mm = params.label_depth_mm
+    printer, c, cs, user_ini = validate(printer_name, out_dir, params)
+    slicer_config = params.slicer_config
+    exe = slicer.find() if (params.gcode and printer.sliceable) else None
     parts = _parts(cs)
     state = {"done": 0, "total": len(parts) + 2 + (1 if exe else 0)}
 
@@ -329,15 +329,28 @@ def run_calibration(
             slicer.slice_plates(
                 exe, printer, user_ini, slicer_config, tmp, [plate], lambda pl: step("sliced")
             )
-        doc = _document(printer, c, cs, parts, fits, plate, exe, slicer_config, label_depth_mm)
+        doc = _document(
+            printer,
+            parts,
+            fits,
+            plate,
+            clearance_mm=c,
+            clearances_mm=cs,
+            label_depth_mm=label_depth_mm,
+            exe=exe,
+            slicer_config=slicer_config,
+        )
         write_json_atomic(tmp / "calibration.json", doc)
         write_text_atomic(tmp / "calibration.md", instructions(doc))
         step("outputs written")
     return doc
 
 
-def _document(printer, c, cs, parts, fits, plate, exe, slicer_config, depth) -> dict:
+def _document(
+    printer, parts, fits, plate, *, clearance_mm, clearances_mm, label_depth_mm, exe, slicer_config
+) -> dict:
     """calibration.json: docs/fab.md, "Calibrating the fit"."""
+    c, cs, depth = clearance_mm, clearances_mm, label_depth_mm
     from dissect import __version__
 
     r = fab_manifest.rounded

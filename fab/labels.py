@@ -1,7 +1,7 @@
 """Engraved piece labels: the piece id cut into one voxel face.
 
 The text is cadquery's (OpenCascade) outline of DejaVuSans.ttf, the font that
-ships inside matplotlib (`solver.render.font_path()`), so no system font is
+ships inside matplotlib (`dissect.render.draw.font_path()`), so no system font is
 needed. It is sized to the face's flat square (the voxel face minus the
 clearance inset on both sides), centred on it and cut `depth_mm` deep, and it
 reads correctly seen from outside the face: text right x text up = outward
@@ -24,7 +24,6 @@ from dissect.core.grid import DIR_NAMES, DIR_VECTORS
 
 from .solid import SolidMesh, from_manifold, manifold_of, to_manifold
 
-DEFAULT_DEPTH_MM = 0.6
 FILL = 0.72  # the text's bounding box fills at most this share of the flat square
 OVERSHOOT = 0.5  # the cutter rises this far (mm) above the face, so no coplanar cut
 MIN_DEPTH_MM = 0.2  # shallower than this an engraving does not print; no label then

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 from dissect import __version__
 from dissect.core.grid import DIR_NAMES
+from dissect.core.puzzle import Puzzle
 
+from .params import FabSettings
 from .plates import SPACING_MM
 
 
@@ -54,7 +56,7 @@ def slicer_note(printer, sliced: bool) -> str | None:
 
 
 def piece_entry(job, name: str, density: float) -> dict:
-    """One piece (a fab.pipeline.PieceJob after engraving and packing)."""
+    """One piece (a fab.printjob.PieceJob after engraving and packing)."""
     vol = job.final.volume()
     st = job.stance
     size = (st.size_mm[1], st.size_mm[0], st.size_mm[2]) if job.slot.turned else st.size_mm
@@ -79,25 +81,27 @@ def piece_entry(job, name: str, density: float) -> dict:
 
 
 def build(
-    puzzle,
+    puzzle: Puzzle,
     printer,
-    s,
-    c,
-    labels,
-    jobs,
-    names,
-    plate_list,
-    gaps,
-    slicer_version,
+    settings: FabSettings,
+    *,
+    jobs: list,
+    names: dict[int, str],
+    plates: list[dict],
+    gaps: dict[str, float | None],
+    slicer_version: str | None,
     slicer_config,
-    depth,
-    form_files,
+    form_files: dict[str, str],
 ) -> dict:
-    """The whole manifest. `slicer_version` is None when no slicer ran."""
+    """The whole manifest of a print job: `printer` (fab.profiles.Printer), the
+    pieces (fab.printjob.PieceJob after engraving and packing; `names` their
+    file stems), the plates (fab.manifest.plate_entry after slicing), the
+    smallest gap per form (mm), the slicer's version (None when no slicer
+    ran) and config, and the file of each assembled form."""
     dens = printer.material.density_g_cm3
     pieces = [piece_entry(j, names[j.id], dens) for j in jobs]
-    times = [p["print_time_s"] for p in plate_list]
-    fil = [p["filament_g"] for p in plate_list]
+    times = [p["print_time_s"] for p in plates]
+    fil = [p["filament_g"] for p in plates]
     total_time = sum(times) if times and all(t is not None for t in times) else None
     total_vol = sum(p["volume_mm3"] for p in pieces)
     sliced = slicer_version is not None
@@ -107,18 +111,18 @@ def build(
         "technology": printer.technology,
         "build_volume_mm": list(printer.build_volume_mm),
         "bed_margin_mm": printer.bed_margin_mm,
-        "voxel_size_mm": s,
-        "clearance_mm": c,
-        "labels": bool(labels),
-        "label_depth_mm": depth,
+        "voxel_size_mm": settings.voxel_mm,
+        "clearance_mm": settings.clearance_mm,
+        "labels": bool(settings.labels),
+        "label_depth_mm": settings.label_depth_mm,
         "material": printer.material.name,
         "density_g_cm3": dens,
         "plate_spacing_mm": SPACING_MM,
         "pieces": pieces,
-        "plates": plate_list,
+        "plates": plates,
         "totals": {
             "pieces": len(pieces),
-            "plates": len(plate_list),
+            "plates": len(plates),
             "volume_mm3": rounded(total_vol, 2),
             "mass_g": rounded(total_vol * dens / 1000.0, 2),
             "print_time_s": total_time,

@@ -16,7 +16,7 @@ one whose wall is thick enough (>= twice the engraving depth), else on a
 face that lies on the bed, else on the least visible exterior face. Among
 hidden faces a face pointing up in print is preferred, then a side wall, then
 a bed face; ties go to the thickest wall, then the first face.
-Units: mm and mm^2; directions index solver.grid.DIR_NAMES.
+Units: mm and mm^2; directions index dissect.core.grid.DIR_NAMES.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ import numpy as np
 
 from dissect.core.grid import DIR_VECTORS, ROTATIONS
 
-from .faces import FaceSet
+from .exposure import FaceSet
 from .labels import LabelPlacement, label_text, up_direction
 from .solid import SolidMesh, face_area_by_direction
 
@@ -35,7 +35,7 @@ _EPS = 1e-6
 
 
 def down_rotation(d: int) -> np.ndarray:
-    """The first of solver.grid.ROTATIONS that turns local direction d into -z."""
+    """The first of dissect.core.grid.ROTATIONS that turns local direction d into -z."""
     target = np.array([0, 0, -1])
     for R in ROTATIONS:
         if np.array_equal(R @ DIR_VECTORS[d], target):

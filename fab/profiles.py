@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from dissect.core.errors import InputError
+from dissect.core.params import FIT_PRESSURE_KPA
 
 
 def _printers_dir() -> Path:
@@ -34,7 +35,6 @@ def _printers_dir() -> Path:
 
 PRINTERS_DIR = _printers_dir()
 TECHNOLOGIES = ("fdm", "resin")
-MAX_FIT_PRESSURE_KPA = 1000.0  # the highest fit pressure `dissect sim` takes
 
 
 @dataclass(frozen=True)
@@ -163,7 +163,7 @@ def parse_profile(data: dict, key: str, where: str) -> Printer:
             "fit_pressure_kpa",
             where,
             required=False,
-            maximum=MAX_FIT_PRESSURE_KPA,
+            maximum=FIT_PRESSURE_KPA.hi,  # the highest `dissect sim` takes
         ),
     )
 

@@ -15,9 +15,10 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from dissect.core.grid import DIR_INDEX, DIR_VECTORS
+from dissect.core.progress import Progress
+from dissect.core.puzzle import Puzzle
 from dissect.render.draw import piece_color
 
-from .plan import Section, build_section, takeapart_section
 from .scene import (
     DEFAULT_CAMERA,
     Faces,
@@ -29,6 +30,7 @@ from .scene import (
     static_faces,
     union_bounds,
 )
+from .sequence import Section, build_section, takeapart_section
 
 MOVE_MS, HOLD_MS, END_MS = 60, 700, 1500
 
@@ -58,9 +60,16 @@ def _caption(img: Image.Image, text: str) -> Image.Image:
 
 
 def write_gif(
-    puzzle, sections: list[Section], path, size=(480, 380), frames_per_move: int = 8, progress=None
+    puzzle: Puzzle,
+    sections: list[Section],
+    path,
+    size=(480, 380),
+    frames_per_move: int = 8,
+    progress: Progress | None = None,
 ) -> int:
-    """Write the animation to `path`; returns the number of frames."""
+    """Write the animation to `path` (frames of `size` pixels, `frames_per_move`
+    per move); returns the number of frames. `progress(moves done, moves, note)`
+    follows the moves."""
     seq = _sequence(puzzle, sections)
     colors = {p.id: piece_color(p.id) for p in puzzle.pieces}
     # One framing for the whole film: every form box and every slid-out piece.
@@ -114,6 +123,6 @@ def write_gif(
         if m.kind == "insert" and m.number == m.of:
             frame(rest + pf, f"{name}: done", END_MS)
         if progress is not None:
-            progress(j + 1, len(plans))
+            progress(j + 1, len(plans), f"animation {j + 1}/{len(plans)} moves")
     frames[0].save(Path(path), save_all=True, append_images=frames[1:], duration=durations, loop=0)
     return len(frames)

@@ -12,6 +12,7 @@ import math
 import re
 
 from dissect.core import steadiness
+from dissect.core.puzzle import Puzzle
 from dissect.render.draw import piece_color
 
 from .document import (
@@ -84,11 +85,11 @@ def _yes(v) -> str:
     return "not known" if v is None else ("yes" if v else "no")
 
 
-def form_label(puzzle, k: int) -> str:
+def form_label(puzzle: Puzzle, k: int) -> str:
     return f"form {k + 1} \u201c{puzzle.forms[k].name}\u201d"
 
 
-def section_title(puzzle, sec) -> str:
+def section_title(puzzle: Puzzle, sec) -> str:
     if sec.kind == "build":
         return f"Building {form_label(puzzle, sec.form)}"
     return f"Reconfiguring: taking {form_label(puzzle, sec.form)} apart"
@@ -538,7 +539,7 @@ def _check_page(puzzle, report: dict, sim: SimInfo | None, warnings: list[str]) 
 
 
 def compose(
-    puzzle,
+    puzzle: Puzzle,
     title: str,
     sections,
     images: dict,
@@ -576,7 +577,7 @@ def compose(
     return Document(title, pages)
 
 
-def default_title(puzzle) -> str:
+def default_title(puzzle: Puzzle) -> str:
     meta = puzzle.meta if isinstance(puzzle.meta, dict) else {}
     for key in ("title", "name"):
         if isinstance(meta.get(key), str) and meta[key].strip():
@@ -585,7 +586,7 @@ def default_title(puzzle) -> str:
     return " \u2194 ".join(names) if len(names) > 1 else names[0]
 
 
-def blocked_steps(puzzle, sections) -> list[list[bool]]:
+def blocked_steps(puzzle: Puzzle, sections) -> list[list[bool]]:
     """Per move, whether the checker's removal test fails (the step cannot be done)."""
     from dissect.core.blocking import removable
     from dissect.core.grid import DIR_INDEX

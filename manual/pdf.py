@@ -1,6 +1,6 @@
 """Document -> PDF with fpdf2 (A4 portrait, millimetres).
 
-Text is set in DejaVu Sans from matplotlib (solver.render.font_path), so any
+Text is set in DejaVu Sans from matplotlib (dissect.render.draw.font_path), so any
 Unicode the manual uses (the minus sign, arrows, non-ASCII form names) prints
 without system fonts. Each Page of the document is exactly one PDF page; the
 layout keeps every block inside the page (figures shrink to the room left).

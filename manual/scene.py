@@ -1,4 +1,4 @@
-"""Pictures for the manual, built on solver.render (shaded exposed voxel faces
+"""Pictures for the manual, built on dissect.render (shaded exposed voxel faces
 with outlines, painted far to near).
 
 A step picture shows the pieces in place (muted colours) and the moving piece
@@ -314,7 +314,7 @@ def paint(
     extras=None,
     scale: float | None = None,
 ) -> tuple[Image.Image, View]:
-    """Render `faces` with solver.render.draw_voxels into a new image, framed on
+    """Render `faces` with dissect.render.draw.draw_voxels into a new image, framed on
     `bounds` (lo, hi); `scale` (pixels per voxel) overrides the fitted zoom.
     `extras` = {"under"/"over": f(draw, view, ss)} draws on the supersampled
     canvas before / after the voxels. Returns (image at `size`, view)."""

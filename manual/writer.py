@@ -11,19 +11,22 @@ voxel coordinates) and the view scores.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
 from dissect.core import jsonfmt
 from dissect.core.errors import InputError
 from dissect.core.io import check_output_dir, replaced_dir
+from dissect.core.progress import Progress
+from dissect.core.puzzle import Puzzle, load
 
 from . import compose as C
 from .html import write_html
 from .inputs import read_fab, read_sim
 from .pdf import missing_glyphs, write_pdf
-from .plan import plan
 from .scene import common_scale, render_form, render_piece, shoot_move, view_name
+from .sequence import plan
 
 STEP_ASPECT = 0.76
 COVER_ASPECT = 0.8
@@ -49,23 +52,26 @@ def _cross_check(puzzle, fab, sim) -> list[str]:
 
 
 def write_manual(
-    puzzle,
+    puzzle: Puzzle | str | Path,
     out_dir,
     fab_dir=None,
     sim_report=None,
     gif: bool = False,
-    progress=None,
+    progress: Progress | None = None,
     title: str | None = None,
     image_width: int = 1000,
 ) -> dict:
-    """Write the manual of `puzzle` (a solver.puzzle.Puzzle or a path) into `out_dir`.
+    """Write the manual of `puzzle` (a dissect.core.puzzle.Puzzle or a path) into `out_dir`.
 
     fab_dir: the output directory of `dissect fab` (reads its manifest.json).
     sim_report: path to the `dissect sim` JSON, or the parsed dict.
-    progress: optional callable progress(done, total, note).
-    image_width: step pictures are image_width x 0.76 image_width pixels.
-    Returns the written paths, the page count and per-step details."""
-    from dissect.core.puzzle import Puzzle, load
+    gif: also DIR/reconfigure.gif. progress: called after each page and picture.
+    title: the cover's and footers' (default: the puzzle's meta title or name,
+    else its form names). image_width: step pictures are image_width x 0.76
+    image_width pixels (300..4000).
+    Returns {"pdf", "html", "gif", "index", "images", "pages", "steps",
+    "valid", "warnings", "dir"}: the written paths, the page count and per-step
+    details."""
     from dissect.core.verify import verify
 
     inputs = [sim_report if not isinstance(sim_report, dict) else None, fab_dir]
@@ -200,7 +206,7 @@ def write_manual(
                 size=(gw, int(round(gw * 0.8))),
                 progress=None
                 if progress is None
-                else (lambda j, n: progress(done[0], total, f"animation {j}/{n} moves")),
+                else (lambda j, n, note: progress(done[0], total, note)),
             )
             tick("reconfigure.gif")
         doc = C.compose(

@@ -3,7 +3,7 @@ TinyRenderer (software, headless) and write a GIF plus its last frame.
 
 The simulation is deterministic, so the re-run is the test that was judged.
 Rendering uses a separate engine client holding only visual boxes; colours
-are the project palette (solver.render.piece_color). +z is up; the camera
+are the project palette (dissect.render.draw.piece_color). +z is up; the camera
 looks at the assembly from azimuth 35 deg, 25 deg above the horizon.
 """
 

@@ -27,7 +27,8 @@ import numpy as np
 
 from dissect.core.statics import Load, Material, check
 
-from .model import FormModel, SimParams
+from .model import FormModel
+from .params import SimParams
 from .scenarios import footprint_mm2
 
 G_MM_S2 = 9806.65

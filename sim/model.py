@@ -1,7 +1,6 @@
 """From a puzzle form to the bodies the simulator builds (plain data, no engine).
 
-`SimParams` holds every physical and numerical parameter with its unit and
-default (docs/sim.md says where each default comes from). `build_form`
+`SimParams` (sim.params) holds every physical and numerical parameter. `build_form`
 turns one form into a `FormModel`: per piece its voxel boxes, exact mass
 properties and convex-hull corners, and the face groups between pieces
 (dissect.core.faces), with the snug fit's friction on the clamped ones.
@@ -11,67 +10,15 @@ name says `_vox`, masses in kg, forces in mN (kg*mm/s^2).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from dissect.core.faces import FaceGroups, face_groups, hull_corners
+from dissect.core.puzzle import Puzzle
 
 from .geometry import MassProperties, mass_properties, merge_boxes
-
-# PLA-on-PLA static friction of FDM prints: 0.12-0.38 depending on how the
-# filament lines of the two faces cross (Santana, Lino Alves, Sabino Netto,
-# Proc. IMechE Part L, 2020, doi:10.1177/1464420720978997, inclined-plane tests).
-# 0.25 is the middle of that range.
-DEFAULT_FRICTION = 0.25
-PLA_DENSITY_G_CM3 = 1.24
-
-
-@dataclass(frozen=True)
-class SimParams:
-    """Physical and numerical parameters (units in the names)."""
-
-    friction: float = DEFAULT_FRICTION  # Coulomb coefficient of every contact pair
-    density_g_cm3: float = PLA_DENSITY_G_CM3
-    restitution: float = 0.2  # of a piece landing on the hard floor or the table
-    fit_pressure_kpa: float = 30.0  # snug-fit contact pressure on clamped faces (docs/sim.md)
-    # The fit's friction lets go when a group of faces opens along its normal
-    # (voxels) or the two pieces turn against each other (degrees): from the
-    # first value on it holds less, from the second on not at all.
-    fit_release_vox: tuple = (0.05, 0.15)
-    fit_release_deg: tuple = (5.0, 10.0)
-    time_step_s: float = 1.0 / 1000.0
-    solver_iterations: int = 60  # sweeps per step at most (warm-started; most steps need few)
-    position_iterations: int = 10  # sweeps of the penetration pass
-    # shake
-    shake_hz: float = 5.0
-    shake_amplitude_mm: float = 10.0
-    shake_seconds: float = 2.0  # per axis
-    settle_s: float = 0.4  # at most, after the shaking, before the verdict
-    # drop
-    drop_height_m: float = 0.8
-    drops: int = 8
-    drop_settle_s: float = 0.8  # at most, after the impact
-    # soft floor: a folded blanket on a hard floor, per m^2 of footprint. A
-    # solid puzzle of 52-75 kg/m^2 of footprint from 80 cm: peak 43-34 g,
-    # stopped within 19.5-25 mm, no bounce (docs/sim.md, "Floors and the table")
-    blanket_stiffness_pa_per_m: float = 8.0e5
-    blanket_damping_pa_s_per_m: float = 5.0e3  # while it is being squeezed
-    blanket_rebound_damping_pa_s_per_m: float = (
-        3.0e4  # while it springs back: a blanket hardly bounces
-    )
-    blanket_thickness_mm: float = 25.0
-    blanket_sheet_mass_ratio: float = (
-        0.01  # the blanket's top layer that moves with the object, x its mass
-    )
-    # verdict and early stops
-    tol_voxels: float = 0.25
-    tol_degrees: float = 5.0
-    rest_speed_mm_s: float = 20.0  # slower than this (and the verdict steady for 0.1 s): at rest
-    broken_voxels: float = 2.0  # a piece this far off: the test has failed, stop
-
-    def but(self, **kw) -> "SimParams":
-        return replace(self, **kw)
+from .params import SimParams
 
 
 @dataclass
@@ -132,7 +79,9 @@ def pad_force_mn(area_faces, voxel_mm: float, pressure_kpa: float):
     return pressure_kpa * np.asarray(area_faces, float) * voxel_mm**2
 
 
-def build_form(puzzle, k: int, params: SimParams, voxel_mm: float | None = None) -> FormModel:
+def build_form(
+    puzzle: Puzzle, k: int, params: SimParams, voxel_mm: float | None = None
+) -> FormModel:
     """The bodies of form k of `puzzle` (a dissect.core.puzzle.Puzzle) and its face groups."""
     form = puzzle.forms[k]
     vmm = float(voxel_mm or puzzle.voxel_size_mm)

@@ -14,14 +14,17 @@ from pathlib import Path
 from typing import Callable
 
 from dissect.core.io import replaced_dir, write_json_atomic
-from dissect.core.puzzle import save
+from dissect.core.puzzle import Puzzle, save
 from dissect.render.preview import form_image, puzzle_overview
 
 
 def write_run(
-    out_dir, puzzle, report: dict, write_partial: Callable[[Path], None] | None = None
+    out_dir,
+    puzzle: Puzzle | None,
+    report: dict,
+    write_partial: Callable[[Path], None] | None = None,
 ) -> None:
-    """`puzzle` (solver.puzzle.Puzzle, or None for a failed run) and its
+    """`puzzle` (a dissect.core.puzzle.Puzzle, or None for a failed run) and its
     report into out_dir; `write_partial(dir)` adds a failed run's partial
     result to DIR/partial/."""
     if puzzle is not None:

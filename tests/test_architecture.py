@@ -38,7 +38,10 @@ def test_import_contracts_hold():
             "from dissect.solver.design import search",
         ),  # a stage imports another
         ("dissect/core/grid.py", "from dissect.render import draw"),  # the core imports up
-        ("dissect/sim/runner.py", "from dissect import pipeline"),  # a stage imports the pipeline
+        (
+            "dissect/sim/simulation.py",
+            "from dissect import pipeline",
+        ),  # a stage imports the pipeline
         ("dissect/solver/design/search.py", "from dissect.solver.interlock import exact"),
         ("dissect/pipeline.py", "from dissect import batch"),  # the pipeline imports the batch
     ],

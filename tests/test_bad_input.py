@@ -260,13 +260,14 @@ def test_3c_unusable_output_in_every_command(work, tmp_path, monkeypatch, comman
 
 
 def test_3d_a_5000_character_form_name(work, tmp_path):
-    from dissect.fab.pipeline import run_fab
+    from dissect.fab import fabricate
+    from dissect.fab.params import FabParams
     from dissect.manual import write_manual
 
     doc = copy.deepcopy(work["doc"])
     doc["forms"][0]["name"] = "x" * 5000
     puzzle = from_dict(doc)
-    man = run_fab(puzzle, "prusa-mk4", tmp_path / "fab", labels=False, gcode=False)
+    man = fabricate(puzzle, "prusa-mk4", tmp_path / "fab", FabParams(labels=False, gcode=False))
     assert man["forms"][0]["name"] == "x" * 5000
     assert all(len(Path(f["file"]).name) < 80 for f in man["forms"])
     res = write_manual(puzzle, tmp_path / "manual", image_width=320)
@@ -275,22 +276,23 @@ def test_3d_a_5000_character_form_name(work, tmp_path):
 
 
 def test_4a_4b_fab_checks_what_applies_and_says_where_values_came_from(work, tmp_path):
-    from dissect.fab.pipeline import validate
+    from dissect.fab.params import FabParams
+    from dissect.fab.printjob import validate
 
-    args = ("prusa-mk4", tmp_path / "o", 1.0, None, None, 0.6)
-    validate(work["puzzle"], *args, labels=False)  # no label, no label depth
+    where = ("prusa-mk4", tmp_path / "o")
+    validate(work["puzzle"], *where, FabParams(1.0, labels=False))  # no label, no label depth
     with pytest.raises(InputError, match="`label_depth_mm` must be"):
-        validate(work["puzzle"], *args, labels=True)
+        validate(work["puzzle"], *where, FabParams(1.0, labels=True))
     doc = copy.deepcopy(work["doc"])
     doc["voxel_size_mm"] = 2000.0
     with pytest.raises(InputError, match="the puzzle's voxel_size_mm must be") as exc:
-        validate(from_dict(doc), "prusa-mk4", tmp_path / "o", None, None, None, 0.6)
+        validate(from_dict(doc), *where, FabParams())
     assert "--" not in str(exc.value)
     doc["voxel_size_mm"] = 0.3
     with pytest.raises(
         InputError, match="default clearance of printer prusa-mk4 .*voxel_size_mm is 0.3"
     ):
-        validate(from_dict(doc), "prusa-mk4", tmp_path / "o", None, None, None, 0.6)
+        validate(from_dict(doc), *where, FabParams())
 
 
 def test_4c_manual_sim_must_be_a_sim_report(work, tmp_path):
@@ -370,3 +372,16 @@ def test_5e_glyphs_the_pdf_font_lacks_are_named():
     doc = Document("t", [Page("a", "чашка αβγ Ünïcödé", blocks=[Para("杯子 ok")])])
     assert missing_glyphs(doc) == ["子", "杯"]
     assert missing_glyphs(Document("t", [Page("a", "чашка αβγ")])) == []
+
+
+def test_every_help_prints():
+    """`dissect --help` and each command's --help: exit 0, every option listed
+    (the help texts are built from the parameters' declarations)."""
+    from dissect.cli import COMMANDS
+
+    code, out, _ = run("--help")
+    names = [c.rsplit("_", 1)[1] for c in COMMANDS]
+    assert code == 0 and all(n in out for n in names), out
+    for name in names:
+        code, out, err = run(name, "--help")
+        assert code == 0 and out.startswith(f"usage: dissect {name}") and err == "", err

@@ -1,4 +1,4 @@
-"""The exact end game (solver.endgame_exact) on procedural voxel pairs."""
+"""The exact end game (design.endgame) on procedural voxel pairs."""
 
 import numpy as np
 import pytest

@@ -13,13 +13,15 @@ from dissect.core.errors import InputError
 from dissect.core.grid import DIR_NAMES, DIR_VECTORS
 from dissect.core.puzzle import from_label_grids
 from dissect.fab import orient, plates, profiles
-from dissect.fab.faces import face_set
+from dissect.fab.exposure import face_set
 from dissect.fab.labels import label_text
 from dissect.fab.meshio import read_3mf_objects
-from dissect.fab.pipeline import adjacent_pairs, run_fab
+from dissect.fab.params import FabParams
+from dissect.fab.printjob import adjacent_pairs, fabricate
 from dissect.fab.solid import SolidMesh, inset_solid, manifold_of, to_manifold
 
 S = 5.0  # mm: small voxels keep the tests fast
+NO_LABELS = FabParams(labels=False, gcode=False)
 
 
 def reference_erosion(voxels, s, h):
@@ -287,12 +289,11 @@ def cups_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("fab") / "cups"
     puzzle = samples.nested_cups(voxel_size_mm=S)
     calls = []
-    man = run_fab(
+    man = fabricate(
         puzzle,
         "prusa-mk4",
         out,
-        clearance_mm=0.3,
-        gcode=False,
+        FabParams(clearance_mm=0.3, gcode=False),
         progress=lambda d, t, n: calls.append((d, t, n)),
     )
     return out, man, puzzle, calls
@@ -395,11 +396,11 @@ def test_plates_inside_bed(cups_run):
 @pytest.mark.slow
 def test_same_input_same_manifest_and_clearance_changes_meshes(cups_run, tmp_path):
     out, man, puzzle, _ = cups_run
-    again = run_fab(puzzle, "prusa-mk4", tmp_path / "a", clearance_mm=0.3, gcode=False)
+    again = fabricate(puzzle, "prusa-mk4", tmp_path / "a", FabParams(clearance_mm=0.3, gcode=False))
     assert (tmp_path / "a/manifest.json").read_bytes() == (out / "manifest.json").read_bytes()
     assert (tmp_path / "a/plate_1.3mf").read_bytes() == (out / "plate_1.3mf").read_bytes()
-    other = run_fab(
-        puzzle, "prusa-mk4", tmp_path / "b", clearance_mm=0.5, labels=False, gcode=False
+    other = fabricate(
+        puzzle, "prusa-mk4", tmp_path / "b", FabParams(clearance_mm=0.5, labels=False, gcode=False)
     )
     assert (tmp_path / "b/pieces/piece_01.stl").read_bytes() != (
         out / "pieces/piece_01.stl"
@@ -419,7 +420,7 @@ def test_many_plates_and_rotated_forms(tmp_path):
     )
     g = samples.slabs_grid(6, 6)
     puzzle = samples.make_puzzle(g, None, "slabs", forms=3, voxel_size_mm=S)
-    man = run_fab(puzzle, str(small), tmp_path / "o", labels=False, gcode=False)
+    man = fabricate(puzzle, str(small), tmp_path / "o", NO_LABELS)
     assert man["totals"]["plates"] >= 2
     assert sorted(i for pl in man["plates"] for i in pl["pieces"]) == [1, 2, 3, 4, 5, 6]
     for pl in man["plates"]:
@@ -440,7 +441,12 @@ def test_piece_too_big_names_it_and_a_voxel_size(tmp_path):
         match=r"piece \d .*does not fit the build volume of Original Prusa MINI\+"
         r".*`voxel_size_mm` 45 or less fits every piece",
     ):
-        run_fab(puzzle, "prusa-mini", tmp_path / "o", voxel_size_mm=60, labels=False, gcode=False)
+        fabricate(
+            puzzle,
+            "prusa-mini",
+            tmp_path / "o",
+            FabParams(voxel_size_mm=60, labels=False, gcode=False),
+        )
     assert not (tmp_path / "o").exists()
 
 
@@ -455,7 +461,7 @@ def test_bed_label_and_supports_when_nothing_is_hidden(tmp_path):
         g[tuple(np.array([6, 1, 1]) + d)] = 2
     puzzle = from_label_grids([g], ["apart"], voxel_size_mm=S)
     out = tmp_path / "o"
-    man = run_fab(puzzle, "prusa-mk4", out, gcode=False)
+    man = fabricate(puzzle, "prusa-mk4", out, FabParams(gcode=False))
     two = man["pieces"][1]
     assert man["pieces"][0]["label"]["kind"] == "bed" and two["label"]["kind"] == "bed"
     assert man["pieces"][0]["supported_area_mm2"] == 0
@@ -480,17 +486,17 @@ def test_rerun_removes_files_of_the_earlier_run(tmp_path):
     )
     puzzle = samples.make_puzzle(samples.slabs_grid(6, 6), None, "slabs", voxel_size_mm=S)
     out = tmp_path / "o"
-    first = run_fab(puzzle, str(small), out, labels=False, gcode=False)
+    first = fabricate(puzzle, str(small), out, NO_LABELS)
     assert first["totals"]["plates"] >= 2
     (out / "notes.txt").write_text("mine")
-    second = run_fab(puzzle, "prusa-mk4", out, labels=False, gcode=False)
+    second = fabricate(puzzle, "prusa-mk4", out, NO_LABELS)
     assert second["totals"]["plates"] == 1
     assert sorted(p.name for p in out.glob("plate_*")) == ["plate_1.3mf"]
     assert not (out / "notes.txt").exists()  # the folder is replaced whole (issue 18)
 
 
 def test_assembled_file_names_are_safe_and_unique():
-    from dissect.fab.pipeline import assembled_names
+    from dissect.fab.printjob import assembled_names
 
     assert assembled_names(["cups a", "cups_a", "../x", "kitten"]) == {
         "cups a": "assembled/cups_a.3mf",

@@ -17,6 +17,7 @@ from dissect.cli import main
 from dissect.core import fitcal
 from dissect.fab import calibration, profiles
 from dissect.fab.meshio import read_3mf_objects
+from dissect.fab.params import FabParams
 from dissect.fab.solid import MIN_INSET_MM, to_manifold
 
 
@@ -42,8 +43,8 @@ def tree(folder):
 def cal(tmp_path_factory):
     out = tmp_path_factory.mktemp("cal") / "cal"
     calls = []
-    doc = calibration.run_calibration(
-        "prusa-mk4", out, gcode=False, progress=lambda d, t, n: calls.append((d, t, n))
+    doc = calibration.calibrate(
+        "prusa-mk4", out, FabParams(gcode=False), progress=lambda d, t, n: calls.append((d, t, n))
     )
     return out, doc, calls
 
@@ -208,7 +209,7 @@ def test_output_folder_is_swapped_whole(tmp_path):
     (out / "pieces").mkdir(parents=True)  # an earlier fab run, with a third plate
     for name in ("manifest.json", "plate_3.3mf", "pieces/piece_01.stl"):
         (out / name).write_text("earlier")
-    doc = calibration.run_calibration("prusa-mini", out, clearance_mm=0.02, gcode=False)
+    doc = calibration.calibrate("prusa-mini", out, FabParams(clearance_mm=0.02, gcode=False))
     assert doc["clearances_mm"] == [0.0, 0.02, 0.07, 0.12]
     check_against_meshes(out, doc)  # clearance 0 too
     assert sorted(p.name for p in out.iterdir()) == [
@@ -302,7 +303,7 @@ def test_cli_writes_the_print(tmp_path):
 @pytest.mark.skipif(shutil.which("prusa-slicer") is None, reason="prusa-slicer is not on PATH")
 def test_calibration_plate_slices(tmp_path):
     out = tmp_path / "cal"
-    doc = calibration.run_calibration("prusa-mk4", out)
+    doc = calibration.calibrate("prusa-mk4", out)
     pl = doc["plates"][0]
     assert (out / pl["gcode"]).is_file() and (out / pl["ini"]).is_file()
     assert pl["print_time_s"] > 0 and pl["filament_g"] > 0

@@ -144,7 +144,8 @@ def test_prusaslicer_reads_edge_contacts_as_manifold(tmp_path):
     import numpy as np
 
     from dissect.core.puzzle import from_label_grids
-    from dissect.fab.pipeline import run_fab
+    from dissect.fab import fabricate
+    from dissect.fab.params import FabParams
 
     g = np.zeros((3, 3, 3), int)
     for v in (
@@ -165,7 +166,7 @@ def test_prusaslicer_reads_edge_contacts_as_manifold(tmp_path):
 
     assert ndimage.label(g == 2)[1] == 1 and ndimage.label(g == 1)[1] == 1
     puzzle = from_label_grids([g], ["knot"], voxel_size_mm=6.0)
-    man = run_fab(puzzle, "prusa-mk4", tmp_path / "o", labels=False, gcode=False)
+    man = fabricate(puzzle, "prusa-mk4", tmp_path / "o", FabParams(labels=False, gcode=False))
     for f in [tmp_path / "o" / man["plates"][0]["file"]] + [
         tmp_path / "o" / p["file"] for p in man["pieces"]
     ]:

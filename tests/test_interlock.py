@@ -1,6 +1,6 @@
 """`dissect interlock`: one shape cut into interlocking pieces.
 
-Results are checked three ways: by `solver.verify` (what `dissect verify`
+Results are checked three ways: by `dissect.core.verify` (what `dissect verify`
 runs), by the method's own check, and here by brute force over every subset
 of pieces (which sets can translate along which directions), which is also
 how the checker's conventional/recursive interlocking report is tested."""
@@ -16,7 +16,8 @@ from dissect.core.grid import DIR_INDEX, DIR_NAMES, shift
 from dissect.core.puzzle import load
 from dissect.core.verify import verify
 from dissect.solver.interlock import exact as interlock_sat
-from dissect.solver.interlock.search import Request, interlock, size_bounds, to_puzzle
+from dissect.solver.interlock.methods import interlock, size_bounds, to_puzzle
+from dissect.solver.interlock.request import Request
 from dissect.solver.interlock.shape import load_shape, primitive
 
 # --------------------------------------------------------------- brute force

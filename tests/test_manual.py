@@ -17,8 +17,8 @@ from dissect.core.errors import InputError
 from dissect.core.grid import DIR_INDEX, DIR_VECTORS
 from dissect.manual import write_manual
 from dissect.manual.compose import PARTS_PER_PAGE, page_count
-from dissect.manual.plan import plan
-from dissect.manual.samples import peeled, stack_and_row
+from dissect.manual.procedural import peeled, stack_and_row
+from dissect.manual.sequence import plan
 from dissect.render.draw import Camera
 
 WIDTH = 480  # small pictures keep the tests fast; the layout is resolution independent
@@ -372,8 +372,8 @@ def test_the_cover_says_only_what_was_measured(tmp_path, cups_manual):
     out, res, _ = cups_manual
     text = _text(res["html"])
     assert "holds together by" not in text and "was not checked" in text
-    from dissect.sim.model import SimParams
-    from dissect.sim.runner import simulate
+    from dissect.sim.params import SimParams
+    from dissect.sim.simulation import simulate
 
     rep = simulate(samples.nested_cups(), params=SimParams(shake_seconds=0.5, drops=1))
     bad = json.loads(json.dumps(rep))

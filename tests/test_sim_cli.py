@@ -65,18 +65,32 @@ def test_output_dir_that_is_a_file_is_refused_and_kept(cli, tmp_path):
     assert r.returncode == 2 and target.read_text() == "keep me"
 
 
-def test_help_states_the_real_defaults():
-    """The option table spells its defaults out (sim.model is not imported for
-    `dissect --help`); they must be SimParams' own."""
-    import re
+def test_options_take_defaults_and_ranges_from_simparams():
+    """Each option that sets a SimParams field states (or has) the field's
+    default and accepts exactly its range: the declaration is read, not copied."""
+    import argparse
+    import dataclasses
 
-    from dissect.cli.cmd_sim import PARAM_OPTIONS
-    from dissect.sim.model import SimParams
+    from dissect.cli import build_parser
+    from dissect.cli.cmd_sim import PARAM_HELP
+    from dissect.core.params import default_of, spec_of
+    from dissect.sim.params import SimParams
 
-    p = SimParams()
-    for flag, field, _, text in PARAM_OPTIONS:
-        stated = float(re.search(r"default ([0-9.]+)", text).group(1))
-        assert stated == getattr(p, field), flag
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    fields = {f.name for f in dataclasses.fields(SimParams)}
+    actions = [a for a in sub.choices["sim"]._actions if a.dest in fields]
+    assert sorted(a.dest for a in actions) == sorted(PARAM_HELP)
+    for a in actions:
+        want, spec = default_of(SimParams, a.dest), spec_of(SimParams, a.dest)
+        assert a.default == want if a.default is not None else f"default {want:g}" in a.help
+        assert a.type(str(want)) == want
+        for outside in [
+            spec.hi and spec.hi * 1.01 + 1,
+            spec.lo - 1 if spec.lo is not None else None,
+        ]:
+            if outside:
+                with pytest.raises(argparse.ArgumentTypeError):
+                    a.type(str(outside))
 
 
 def test_engine_static_is_fast_and_names_the_failed_loads(cli, tmp_path):

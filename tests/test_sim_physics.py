@@ -12,8 +12,9 @@ from dissect.core import jsonfmt, samples
 from dissect.core.puzzle import from_label_grids
 from dissect.core.verify import verify
 from dissect.sim import scenarios
-from dissect.sim.model import SimParams, build_form
-from dissect.sim.runner import simulate
+from dissect.sim.model import build_form
+from dissect.sim.params import SimParams
+from dissect.sim.simulation import simulate
 from dissect.sim.verdict import relative_motion
 from dissect.sim.world import World
 

@@ -19,7 +19,8 @@ from dissect.core import samples
 from dissect.core.puzzle import load
 from dissect.core.statics import Material, StaticCheck
 from dissect.sim import scenarios
-from dissect.sim.model import SimParams, build_form
+from dissect.sim.model import build_form
+from dissect.sim.params import SimParams
 from dissect.sim.verdict import relative_motion
 from dissect.sim.world import World
 

@@ -14,30 +14,16 @@ DESCRIPTION = (
 
 
 def configure(p):
-    from .cmd_design import jobs_arg
+    from . import options as opt
 
     p.add_argument("jobs_file", metavar="JOBS.toml", help="the jobs ([[job]] tables)")
-    p.add_argument(
-        "-o", "--output", required=True, metavar="DIR", help="output directory (one folder per job)"
-    )
+    opt.output(p, "output directory (one folder per job)")
     g = p.add_mutually_exclusive_group()
-    g.add_argument(
-        "--jobs",
-        "-j",
-        dest="workers",
-        type=jobs_arg,
-        default=1,
-        metavar="N",
-        help="builds run at a time in local processes (auto: one per usable core)",
+    opt.jobs(
+        g, "builds run at a time in local processes (auto: one per usable core)", dest="workers"
     )
-    g.add_argument(
-        "--cluster",
-        metavar="ADDRESS",
-        default=None,
-        help="run the builds as Ray tasks on the Ray cluster at ADDRESS (HOST:PORT of "
-        "`ray start --head`); needs pip install 'dissect[cluster]'",
-    )
-    p.add_argument("--quiet", action="store_true", help="no progress display")
+    opt.cluster(g, "the builds")
+    opt.quiet(p)
 
 
 def run(args) -> int:

@@ -12,40 +12,16 @@ DESCRIPTION = (
 
 def configure(p):
     from . import options as opt
-    from .cmd_design import add_solver_options
+    from .cmd_design import add_meshes, add_solver_options
 
-    p.add_argument(
-        "mesh_a",
-        metavar="MESH_A",
-        type=opt.nonempty("mesh file name"),
-        help="first model (OBJ, STL, PLY, OFF, GLB)",
-    )
-    p.add_argument(
-        "mesh_b", metavar="MESH_B", type=opt.nonempty("mesh file name"), help="second model"
-    )
+    add_meshes(p)
     add_solver_options(p)
-    p.add_argument(
-        "--printer", required=True, metavar="NAME", help="printer profile (see `dissect printers`)"
-    )
-    p.add_argument(
-        "--clearance",
-        dest="clearance_mm",
-        type=opt.millimetres,
-        default=None,
-        metavar="MM",
-        help="gap between mating faces in mm (default: the printer profile's)",
-    )
+    opt.printer(p, "printer profile (see `dissect printers`)")
+    opt.clearance(p, "gap between mating faces in mm (default: the printer profile's)")
     p.add_argument(
         "--gif", action="store_true", help="also animate the reconfiguration in the manual"
     )
-    p.add_argument(
-        "-o",
-        "--output",
-        required=True,
-        type=opt.nonempty("output folder name"),
-        metavar="DIR",
-        help="output directory",
-    )
+    opt.output(p)
 
 
 def run(args) -> int:
@@ -56,18 +32,13 @@ def run(args) -> int:
 
     from . import speak_flags
     from .cmd_design import params_from_args, portfolio_from_args
+    from .options import args_for
 
     out = check_output_dir(args.output, inputs=[args.mesh_a, args.mesh_b, args.printer])
     params = BuildParams(
-        design=params_from_args(args),
-        printer=args.printer,
-        resolution=args.resolution,
-        up_a=args.up_a,
-        up_b=args.up_b,
-        voxel_size_mm=args.voxel_size_mm,
-        clearance_mm=args.clearance_mm,
-        gif=args.gif,
-        portfolio=portfolio_from_args(args),
+        **args_for(
+            BuildParams, args, design=params_from_args(args), portfolio=portfolio_from_args(args)
+        )
     )
     try:
         res = build(args.mesh_a, args.mesh_b, params, out, quiet=args.quiet)

@@ -11,87 +11,30 @@ DESCRIPTION = (
 )
 
 
-def add_solver_options(p, pieces_required=True):
+def add_solver_options(p):
     """Options shared by `design` and `build`."""
     from dissect.cli import options as opt
+    from dissect.solver.design.params import DEFAULT_METHOD, Params
 
-    p.add_argument(
-        "--pieces",
-        "-m",
-        type=opt.pieces,
-        required=pieces_required,
-        metavar="M",
-        help="number of pieces (>= 2)",
-    )
-    p.add_argument(
-        "--resolution",
-        "-r",
-        type=opt.resolution,
-        default=16,
-        metavar="N",
-        help="voxels along the longest side of the larger model (4..64)",
-    )
-    p.add_argument(
-        "--up-a",
-        type=opt.axis,
-        default="z",
-        metavar="AXIS",
-        help="up axis of MESH_A (x, y, z, -x, -y, -z)",
-    )
-    p.add_argument("--up-b", type=opt.axis, default="z", metavar="AXIS", help="up axis of MESH_B")
-    p.add_argument(
-        "--seed", type=opt.seed, default=0, help="random seed; the same seed gives the same puzzle"
-    )
-    p.add_argument(
-        "--time-limit",
-        dest="time_limit_s",
-        type=opt.seconds,
-        default=600.0,
-        metavar="SEC",
-        help="seconds for the search before giving up (exit 1)",
-    )
-    p.add_argument(
-        "--voxel-size",
-        dest="voxel_size_mm",
-        type=opt.voxel_size,
-        default=8.0,
-        metavar="MM",
-        help="voxel edge in mm written to puzzle.json (fab's default size; at most 1000)",
-    )
-    p.add_argument(
+    opt.pieces(p)
+    opt.resolution(p, "voxels along the longest side of the larger model")
+    opt.up(p, "--up-a", "up_a", "up axis of MESH_A (x, y, z, -x, -y, -z)")
+    opt.up(p, "--up-b", "up_b", "up axis of MESH_B")
+    opt.seed(p, "random seed; the same seed gives the same puzzle")
+    opt.time_limit(p)
+    opt.voxel_size(p, "voxel edge in mm written to puzzle.json (fab's default size; at most 1000)")
+    opt.choice_option(
+        p,
+        Params,
+        "method",
         "--method",
-        choices=("plan", "paper"),
-        default="plan",
+        default=DEFAULT_METHOD,
         help="plan: a global plan of common chunks, then the whole puzzle solved exactly "
         "(default); paper: the construction tree of Tang et al. 2019 (docs/solver.md)",
     )
-    add_portfolio_options(p)
-    p.add_argument("--quiet", action="store_true", help="no progress display")
-
-
-def jobs_arg(text: str) -> int:
-    """--jobs N or auto (0: one per usable core, or per CPU of the cluster)."""
-    import argparse
-
-    if text == "auto":
-        return 0
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: a number of jobs or auto") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{text}: at least 1 (or auto)")
-    return n
-
-
-def add_portfolio_options(p):
-    p.add_argument(
-        "--jobs",
-        "-j",
-        type=jobs_arg,
-        default=1,
-        metavar="N",
-        help="seeds run in parallel: --seed S .. S+N-1 (auto: one per usable core, "
+    opt.jobs(
+        p,
+        "seeds run in parallel: --seed S .. S+N-1 (auto: one per usable core, "
         "or per CPU of the --cluster)",
     )
     p.add_argument(
@@ -103,64 +46,52 @@ def add_portfolio_options(p):
         "other seeds), or run every seed to its end and keep the one that deletes the "
         "fewest boundary voxels (best)",
     )
-    p.add_argument(
-        "--cluster",
-        metavar="ADDRESS",
-        default=None,
-        help="run the seeds as Ray tasks on the Ray cluster at ADDRESS (HOST:PORT of "
-        "`ray start --head`, or auto); needs pip install 'dissect[cluster]'",
-    )
+    opt.cluster(p, "the seeds", ", or auto")
+    opt.quiet(p)
+
+
+def add_meshes(p):
+    """The two positional meshes of `design` and `build`."""
+    from dissect.cli.options import positional
+
+    positional(p, "mesh_a", "mesh file name", "first model (OBJ, STL, PLY, OFF, GLB)", "MESH_A")
+    positional(p, "mesh_b", "mesh file name", "second model", "MESH_B")
 
 
 def configure(p):
-    from dissect.cli.options import nonempty
+    from dissect.cli import options as opt
 
-    p.add_argument(
-        "mesh_a",
-        metavar="MESH_A",
-        type=nonempty("mesh file name"),
-        help="first model (OBJ, STL, PLY, OFF, GLB)",
-    )
-    p.add_argument("mesh_b", metavar="MESH_B", type=nonempty("mesh file name"), help="second model")
+    add_meshes(p)
     add_solver_options(p)
-    p.add_argument(
-        "-o",
-        "--output",
-        required=True,
-        type=nonempty("output folder name"),
-        metavar="DIR",
-        help="output directory",
-    )
+    opt.output(p)
 
 
 def params_from_args(args):
+    from dissect.cli.options import args_for
     from dissect.solver.design.params import Params
 
-    return Params.default(
-        pieces=args.pieces, seed=args.seed, time_limit_s=args.time_limit_s, method=args.method
-    )
+    return Params.default(**args_for(Params, args))
 
 
 def portfolio_from_args(args):
+    from dissect.cli.options import args_for
     from dissect.solver.design.portfolio import PortfolioParams
 
-    return PortfolioParams(jobs=args.jobs, rule=args.rule, cluster=args.cluster)
+    return PortfolioParams(**args_for(PortfolioParams, args))
 
 
 def run(args) -> int:
+    from dissect.cli.options import args_for
     from dissect.core.errors import RunFailure
     from dissect.core.io import check_output_dir
-    from dissect.solver.design.run import run_design
+    from dissect.solver.design import ShapeParams, design
 
     out = check_output_dir(args.output, inputs=[args.mesh_a, args.mesh_b])
-    res = run_design(
+    res = design(
         args.mesh_a,
         args.mesh_b,
         params_from_args(args),
-        resolution=args.resolution,
-        up_a=args.up_a,
-        up_b=args.up_b,
-        voxel_size_mm=args.voxel_size_mm,
+        **args_for(ShapeParams, args),
         out_dir=out,
         quiet=args.quiet,
         portfolio=portfolio_from_args(args),

@@ -29,17 +29,11 @@ NOT_WITH_CALIBRATION = [
 
 
 def configure(p):
-    from . import options as opt
-    from .puzzle_input import add_no_verify
+    from dissect.fab.params import FabParams
 
-    p.add_argument(
-        "puzzle",
-        nargs="?",
-        default=None,
-        type=opt.nonempty("puzzle file name"),
-        metavar="PUZZLE.json",
-        help="puzzle file (or a directory holding puzzle.json); not with --calibration",
-    )
+    from . import options as opt
+    from .puzzle_input import HELP, add_puzzle_input
+
     p.add_argument(
         "--calibration",
         action="store_true",
@@ -50,41 +44,22 @@ def configure(p):
             "measuring the fit pressure of `dissect sim --fit-pressure` (docs/fab.md)"
         ),
     )
-    p.add_argument(
-        "--printer",
-        required=True,
-        metavar="NAME",
-        help=(
-            "printer profile: a name from `dissect printers` or the path of a "
-            ".toml profile (required)"
-        ),
+    opt.printer(
+        p,
+        "printer profile: a name from `dissect printers` or the path of a .toml profile (required)",
     )
-    p.add_argument(
-        "--voxel-size",
-        dest="voxel_size_mm",
-        type=opt.voxel_size,
-        default=None,
-        metavar="MM",
-        help=("voxel edge in mm (default: the puzzle's voxel_size_mm)"),
-    )
-    p.add_argument(
-        "--clearance",
-        dest="clearance_mm",
-        type=opt.millimetres,
-        default=None,
-        metavar="MM",
-        help=(
-            "gap in mm between mating faces, below half a voxel; every "
-            "exterior face moves in by half of it (default: the printer "
-            "profile's default_clearance_mm)"
-        ),
+    opt.voxel_size(p, "voxel edge in mm (default: the puzzle's voxel_size_mm)", default=None)
+    opt.clearance(
+        p,
+        "gap in mm between mating faces, below half a voxel; every exterior face moves in by "
+        "half of it (default: the printer profile's default_clearance_mm)",
     )
     p.add_argument("--no-labels", action="store_true", help="do not engrave piece ids")
-    p.add_argument(
+    opt.field_option(
+        p,
+        FabParams,
+        "label_depth_mm",
         "--label-depth",
-        dest="label_depth_mm",
-        type=opt.positive,
-        default=0.6,
         metavar="MM",
         help="engraving depth of the piece ids in mm",
     )
@@ -100,16 +75,11 @@ def configure(p):
     p.add_argument(
         "--no-gcode", action="store_true", help="do not slice, even when prusa-slicer is on PATH"
     )
-    p.add_argument(
-        "-o",
-        "--output",
-        required=True,
-        type=opt.nonempty("output folder name"),
-        metavar="DIR",
-        help=("output directory (required); the folder of an earlier run there is replaced whole"),
+    opt.output(
+        p, "output directory (required); the folder of an earlier run there is replaced whole"
     )
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    add_no_verify(p)
+    opt.quiet(p, "no progress on stderr")
+    add_puzzle_input(p, f"{HELP}; not with --calibration", optional=True)
 
 
 def check_calibration_options(args) -> None:
@@ -131,37 +101,38 @@ def check_calibration_options(args) -> None:
             raise InputError(f"{flag} does not go with --calibration: {why}")
 
 
+def fab_params(args):
+    """The FabParams the options ask for."""
+    from dissect.fab.params import FabParams
+
+    from .options import args_for
+
+    return FabParams(
+        **args_for(FabParams, args, labels=not args.no_labels, gcode=not args.no_gcode)
+    )
+
+
 def run(args) -> int:
     check_calibration_options(args)
     if args.calibration:
         return run_calibration(args)
     from dissect.core.io import check_output_dir
-    from dissect.core.progress import Progress
-    from dissect.fab.pipeline import run_fab
+    from dissect.core.progress import ProgressBar
+    from dissect.fab import fabricate
 
     from .puzzle_input import load_checked
 
-    prog = Progress("fab", quiet=args.quiet)
-
-    def progress(done, total, note):
-        prog.total = total
-        prog.update(done, note)
-
+    bar = ProgressBar("fab", quiet=args.quiet)
     check_output_dir(args.output, inputs=[args.puzzle, args.printer, args.slicer_config])
     puzzle = load_checked(args.puzzle, verify=not args.no_verify)
-    manifest = run_fab(
+    manifest = fabricate(
         puzzle,
         args.printer,
         args.output,
-        voxel_size_mm=args.voxel_size_mm,
-        clearance_mm=args.clearance_mm,
-        labels=not args.no_labels,
-        slicer_config=args.slicer_config,
-        progress=progress,
-        label_depth_mm=args.label_depth_mm,
-        gcode=not args.no_gcode,
+        fab_params(args),
+        progress=bar,
     )
-    prog.close("done")
+    bar.close("done")
     t = manifest["totals"]
     print(
         f"wrote {args.output}: {t['pieces']} pieces on {t['plates']} plate"
@@ -187,25 +158,12 @@ def run(args) -> int:
 
 def run_calibration(args) -> int:
     from dissect.core.fitcal import G_N_PER_GRAM
-    from dissect.core.progress import Progress
-    from dissect.fab.calibration import run_calibration as calibrate
+    from dissect.core.progress import ProgressBar
+    from dissect.fab import calibrate
 
-    prog = Progress("fab", quiet=args.quiet)
-
-    def progress(done, total, note):
-        prog.total = total
-        prog.update(done, note)
-
-    doc = calibrate(
-        args.printer,
-        args.output,
-        clearance_mm=args.clearance_mm,
-        slicer_config=args.slicer_config,
-        label_depth_mm=args.label_depth_mm,
-        gcode=not args.no_gcode,
-        progress=progress,
-    )
-    prog.close("done")
+    bar = ProgressBar("fab", quiet=args.quiet)
+    doc = calibrate(args.printer, args.output, fab_params(args), progress=bar)
+    bar.close("done")
     peg = doc["peg"]
     cs = ", ".join(f"{p['clearance_mm']:g}" for p in doc["pegs"])
     print(

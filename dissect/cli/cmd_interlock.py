@@ -16,103 +16,50 @@ DESCRIPTION = (
 
 
 def configure(p):
+    from dissect.solver.interlock.request import Request
+
     from . import options as opt
 
-    p.add_argument(
-        "shape",
-        metavar="SHAPE",
-        type=opt.nonempty("shape"),
-        help="mesh file, or cube:N / box:AxBxC (voxels)",
-    )
-    p.add_argument(
-        "--pieces",
-        "-m",
-        type=opt.pieces,
-        required=True,
-        metavar="M",
-        help="number of pieces (>= 2)",
-    )
+    opt.positional(p, "shape", "shape", "mesh file, or cube:N / box:AxBxC (voxels)", "SHAPE")
+    opt.pieces(p)
     p.add_argument(
         "--equal",
         action="store_true",
         help="all pieces the same size or within one voxel of each other",
     )
-    p.add_argument(
+    opt.choice_option(
+        p,
+        Request,
+        "model",
         "--model",
-        choices=("generalized", "recursive"),
-        default="generalized",
         help="interlocking model: generalized (Tang et al. 2019) or recursive (Song et al. 2012)",
     )
-    p.add_argument(
+    opt.choice_option(
+        p,
+        Request,
+        "method",
         "--method",
-        choices=("auto", "exact", "tree"),
-        default="auto",
         help="search: exact (SAT), tree (the paper's construction tree), or auto "
         "(exact for --equal, --model recursive and shapes up to 64 voxels)",
     )
-    p.add_argument(
-        "--seed",
-        type=opt.seed,
-        default=0,
-        help="random seed (default 0); the same seed gives the same puzzle",
-    )
-    p.add_argument(
-        "--time-limit",
-        dest="time_limit_s",
-        type=opt.seconds,
-        default=600.0,
-        metavar="SEC",
-        help="seconds for the search before giving up (exit 1)",
-    )
-    p.add_argument(
-        "--resolution",
-        "-r",
-        type=opt.resolution,
-        default=16,
-        metavar="N",
-        help="mesh SHAPE only: voxels along the longest side (4..64)",
-    )
-    p.add_argument(
-        "--up",
-        type=opt.axis,
-        default="z",
-        metavar="AXIS",
-        help="mesh SHAPE only: the mesh axis that points up (x, y, z, -x, -y, -z)",
-    )
-    p.add_argument(
-        "--voxel-size",
-        dest="voxel_size_mm",
-        type=opt.voxel_size,
-        default=8.0,
-        metavar="MM",
-        help="voxel edge in mm written to puzzle.json",
-    )
-    p.add_argument("--quiet", action="store_true", help="no progress display")
-    p.add_argument(
-        "-o",
-        "--output",
-        required=True,
-        type=opt.nonempty("output folder name"),
-        metavar="DIR",
-        help="output directory",
-    )
+    opt.seed(p, "random seed (default {default}); the same seed gives the same puzzle")
+    opt.time_limit(p)
+    opt.resolution(p, "mesh SHAPE only: voxels along the longest side")
+    opt.up(p, "--up", "up", "mesh SHAPE only: the mesh axis that points up (x, y, z, -x, -y, -z)")
+    opt.voxel_size(p, "voxel edge in mm written to puzzle.json")
+    opt.quiet(p)
+    opt.output(p)
 
 
 def run(args) -> int:
     from dissect.core.errors import RunFailure
     from dissect.core.io import check_output_dir
-    from dissect.solver.interlock.run import run_interlock
-    from dissect.solver.interlock.search import Request
+    from dissect.solver.interlock import Request, run_interlock
+
+    from .options import args_for
 
     # the request checks its choices (--method tree with --model recursive) before any work
-    req = Request(
-        pieces=args.pieces,
-        equal=args.equal,
-        model=args.model,
-        method=args.method,
-        seed=args.seed,
-        time_limit_s=args.time_limit_s,
-    )
+    req = Request(**args_for(Request, args))
     out = check_output_dir(args.output, inputs=[args.shape])
     res, message = run_interlock(
         args.shape,

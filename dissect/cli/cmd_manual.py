@@ -13,24 +13,11 @@ DESCRIPTION = (
 
 def configure(p):
     from . import options as opt
-    from .puzzle_input import add_no_verify
+    from .puzzle_input import add_puzzle_input
 
-    p.add_argument(
-        "puzzle",
-        type=opt.nonempty("puzzle file name"),
-        metavar="PUZZLE.json",
-        help="puzzle file (or a directory holding puzzle.json)",
-    )
-    p.add_argument(
-        "-o",
-        "--output",
-        metavar="DIR",
-        required=True,
-        type=opt.nonempty("output folder name"),
-        help=(
-            "output directory (required; created if missing; an earlier manual "
-            "there is replaced whole)"
-        ),
+    opt.output(
+        p,
+        "output directory (required; created if missing; an earlier manual there is replaced whole)",
     )
     p.add_argument(
         "--fab",
@@ -72,32 +59,27 @@ def configure(p):
         metavar="PX",
         help="width of the step pictures in pixels, 300..4000 (height is 0.76 of it)",
     )
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
-    add_no_verify(p)
+    opt.quiet(p, "no progress on stderr", flags=("-q", "--quiet"))
+    add_puzzle_input(p)
 
 
 def run(args) -> int:
     from dissect.core.io import check_output_dir
-    from dissect.core.progress import Progress, warn
+    from dissect.core.progress import ProgressBar, warn
     from dissect.manual.writer import write_manual
 
     from .puzzle_input import load_checked
 
     check_output_dir(args.output, inputs=[args.puzzle, args.fab_dir, args.sim])
     puzzle = load_checked(args.puzzle, verify=not args.no_verify)
-    bar = Progress("manual", quiet=args.quiet)
-
-    def progress(done, total, note):
-        bar.total = total
-        bar.update(done, note)
-
+    bar = ProgressBar("manual", quiet=args.quiet)
     res = write_manual(
         puzzle,
         args.output,
         fab_dir=args.fab_dir,
         sim_report=args.sim,
         gif=args.gif,
-        progress=progress,
+        progress=bar,
         title=args.title,
         image_width=args.image_width,
     )

@@ -12,61 +12,37 @@ DESCRIPTION = (
 )
 
 
-# Options that set a SimParams field: (flag, field, metavar, help with unit and default).
-# The defaults are written out because this module may not import sim.model at
-# import time (`dissect --help` stays fast); tests/test_sim_cli.py checks them.
-PARAM_OPTIONS = [
-    (
-        "--fit-pressure",
-        "fit_pressure_kpa",
-        "KPA",
-        "snug-fit contact pressure on faces a piece is confined between, kPa "
-        "(default 30; 0 = loose fit, friction only from weight and inertia)",
-    ),
-    ("--shake-hz", "shake_hz", "HZ", "shake frequency, Hz (default 5)"),
-    ("--shake-amplitude", "shake_amplitude_mm", "MM", "shake amplitude, mm (default 10: +-1 cm)"),
-    ("--shake-seconds", "shake_seconds", "S", "shaking time per axis, seconds (default 2)"),
-    ("--density", "density_g_cm3", "G_CM3", "material density, g/cm3 (default 1.24, PLA)"),
-    (
-        "--tolerance",
-        "tol_voxels",
-        "VOXELS",
-        "largest allowed displacement of a piece, in voxels (default 0.25)",
-    ),
-    (
-        "--tolerance-deg",
-        "tol_degrees",
-        "DEG",
-        "largest allowed rotation of a piece, degrees (default 5)",
-    ),
-    ("--time-step", "time_step_s", "S", "engine time step, seconds (default 0.001)"),
-]
+# --engine: the checks that decide
+CHECKS = {"both": ("dynamic", "static"), "dynamic": ("dynamic",), "static": ("static",)}
 
-
-# The range of each of them, (low, high, low excluded), as sim.runner.check_request
-# has it: a value outside stops the command while parsing, naming the flag.
-PARAM_RANGES = {
-    "--fit-pressure": (0, 1000, False),
-    "--shake-hz": (0, 50, True),
-    "--shake-amplitude": (0, 200, False),
-    "--shake-seconds": (0, 60, True),
-    "--density": (0, 25, True),
-    "--tolerance": (0, None, True),
-    "--tolerance-deg": (0, None, True),
-    "--time-step": (0, 0.002, True),
+# The help of the options that set a SimParams field, by field; the default
+# it states ("{default}"), the option's range and its unit are SimParams' own.
+PARAM_HELP = {
+    "friction": "PLA-on-PLA friction coefficient (default {default}, the middle of the "
+    "0.12-0.38 measured for FDM prints; docs/sim.md)",
+    "drop_height_m": "drop height, metres",
+    "drops": "drop orientations (each dropped onto both floors)",
+    "fit_pressure_kpa": "snug-fit contact pressure on faces a piece is confined between, kPa "
+    "(default {default}; 0 = loose fit, friction only from weight and inertia)",
+    "shake_hz": "shake frequency, Hz (default {default})",
+    "shake_amplitude_mm": "shake amplitude, mm (default {default}: +-1 cm)",
+    "shake_seconds": "shaking time per axis, seconds (default {default})",
+    "density_g_cm3": "material density, g/cm3 (default {default}, PLA)",
+    "tol_voxels": "largest allowed displacement of a piece, in voxels (default {default})",
+    "tol_degrees": "largest allowed rotation of a piece, degrees (default {default})",
+    "time_step_s": "engine time step, seconds (default {default})",
 }
+# the options argparse shows the default of; the others say theirs in words
+SHOWN_DEFAULTS = ("drop_height_m", "drops")
 
 
 def configure(p):
-    from . import options as opt
-    from .puzzle_input import add_no_verify
+    from dissect.core.params import default_of
+    from dissect.sim.params import SimParams
 
-    p.add_argument(
-        "puzzle",
-        type=opt.nonempty("puzzle file name"),
-        metavar="PUZZLE.json",
-        help="puzzle file (or a directory holding puzzle.json)",
-    )
+    from . import options as opt
+    from .puzzle_input import add_puzzle_input
+
     p.add_argument(
         "--form",
         default="all",
@@ -81,45 +57,26 @@ def configure(p):
         help="comma-separated test families: shake (held + on a table, x y z), "
         "drop (onto a blanket and a hard floor)",
     )
-    p.add_argument(
-        "--friction",
-        type=opt.number(0, 2),
-        default=None,
-        metavar="MU",
-        help="PLA-on-PLA friction coefficient (default 0.25, the middle of the 0.12-0.38 "
-        "measured for FDM prints; docs/sim.md)",
-    )
-    p.add_argument(
-        "--drop-height",
-        type=opt.number(0, 10, lo_open=True),
-        default=0.8,
-        metavar="M",
-        help="drop height, metres",
-    )
-    p.add_argument(
-        "--drops",
-        type=opt.integer(1, 200),
-        default=8,
-        metavar="N",
-        help="drop orientations (each dropped onto both floors)",
-    )
-    p.add_argument(
-        "--voxel-size",
-        dest="voxel_size_mm",
-        type=opt.voxel_size,
-        default=None,
-        metavar="MM",
-        help="voxel edge in mm (default: the puzzle's voxel_size_mm)",
-    )
-    for flag, _, metavar, text in PARAM_OPTIONS:
-        lo, hi, lo_open = PARAM_RANGES[flag]
-        p.add_argument(
-            flag,
-            type=opt.number(lo, hi, lo_open=lo_open),
-            default=None,
-            metavar=metavar,
-            help=text,
-        )
+
+    def param(flag, field, metavar):
+        """The option that sets SimParams' `field` (given or not: None)."""
+        shown = field in SHOWN_DEFAULTS
+        text = PARAM_HELP[field].format(default=f"{default_of(SimParams, field):g}")
+        default = opt.FIELD if shown else None
+        opt.field_option(p, SimParams, field, flag, default=default, metavar=metavar, help=text)
+
+    param("--friction", "friction", "MU")
+    param("--drop-height", "drop_height_m", "M")
+    param("--drops", "drops", "N")
+    opt.voxel_size(p, "voxel edge in mm (default: the puzzle's voxel_size_mm)", default=None)
+    param("--fit-pressure", "fit_pressure_kpa", "KPA")
+    param("--shake-hz", "shake_hz", "HZ")
+    param("--shake-amplitude", "shake_amplitude_mm", "MM")
+    param("--shake-seconds", "shake_seconds", "S")
+    param("--density", "density_g_cm3", "G_CM3")
+    param("--tolerance", "tol_voxels", "VOXELS")
+    param("--tolerance-deg", "tol_degrees", "DEG")
+    param("--time-step", "time_step_s", "S")
     p.add_argument(
         "--fit-from-push",
         dest="push_n",
@@ -131,56 +88,42 @@ def configure(p):
     )
     p.add_argument(
         "--engine",
-        choices=("both", "dynamic", "static"),
+        choices=tuple(CHECKS),
         default="both",
         help="which check decides: the simulated tests (dynamic), the static equilibrium "
         "check of the same loads (static, a second of CPU per form), or both (default: "
         "steady only when both say so; docs/sim.md)",
     )
     p.add_argument("--strict", action="store_true", help="hard-floor drops count toward steady")
-    p.add_argument(
-        "--seed",
-        type=opt.seed,
-        default=0,
-        metavar="S",
-        help="seed for the drop orientations (default 0)",
-    )
+    opt.seed(p, "seed for the drop orientations (default {default})", metavar="S")
     p.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
-    p.add_argument(
-        "-o",
-        "--out",
-        type=opt.nonempty("output folder name"),
-        metavar="DIR",
-        default=None,
-        help="write DIR/sim.json and pictures of the worst test (worst.gif, worst_final.png)",
+    opt.output(
+        p,
+        "write DIR/sim.json and pictures of the worst test (worst.gif, worst_final.png)",
+        flags=("-o", "--out"),
+        required=False,
     )
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    add_no_verify(p)
+    opt.quiet(p, "no progress on stderr")
+    add_puzzle_input(p)
 
 
 def _params(args):
     from dissect.core.errors import InputError
     from dissect.core.fitcal import fit_pressure_from_peg_push
-    from dissect.sim.model import SimParams
+    from dissect.core.params import default_of
+    from dissect.sim.params import SimParams
 
-    kw = {"drop_height_m": float(args.drop_height), "drops": int(args.drops)}
-    if args.friction is not None:
-        kw["friction"] = float(args.friction)
-    for flag, field, _, _ in PARAM_OPTIONS:
-        v = getattr(args, flag.lstrip("-").replace("-", "_"))
-        if v is not None:
-            kw[field] = float(v)
+    from .options import args_for
+
+    kw = args_for(SimParams, args)
     if args.push_n is not None:
-        if args.fit_pressure is not None:
+        if args.fit_pressure_kpa is not None:
             raise InputError("give the fit as a pressure or as a push, not both")
-        mu = kw.get("friction", SimParams().friction)
+        mu = kw.get("friction", default_of(SimParams, "friction"))
         if mu <= 0:
             raise InputError("a push says nothing at `friction` 0")
         kw["fit_pressure_kpa"] = fit_pressure_from_peg_push(float(args.push_n), mu)
-    return SimParams().but(**kw)
-
-
-CHECKS = {"both": ("dynamic", "static"), "dynamic": ("dynamic",), "static": ("static",)}
+    return SimParams(**kw)
 
 
 def _yes(v) -> str:
@@ -230,8 +173,8 @@ def summary_lines(rep: dict) -> list[str]:
 def run(args) -> int:
     from dissect.core import jsonfmt
     from dissect.core.io import check_output_dir, replaced_dir
-    from dissect.core.progress import Progress
-    from dissect.sim.runner import simulate
+    from dissect.core.progress import ProgressBar
+    from dissect.sim import simulate
 
     from .puzzle_input import load_checked
 
@@ -240,19 +183,14 @@ def run(args) -> int:
     params = _params(args)
     out = check_output_dir(args.out, inputs=[args.puzzle]) if args.out else None
     puzzle = load_checked(args.puzzle, verify=not args.no_verify)
-    bar = Progress("sim", quiet=args.quiet)
-
-    def progress(done, total, note):
-        bar.total = total
-        bar.update(done, note)
-
+    bar = ProgressBar("sim", quiet=args.quiet)
     kw = dict(
         params=params,
         forms=forms,
         tests=tests,
         voxel_size_mm=args.voxel_size_mm,
         seed=args.seed,
-        progress=progress,
+        progress=bar,
         strict=args.strict,
         checks=CHECKS[args.engine],
     )

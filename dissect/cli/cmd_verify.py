@@ -10,17 +10,13 @@ DESCRIPTION = (
 
 def configure(p):
     from dissect.cli import options as opt
+    from dissect.cli.puzzle_input import add_puzzle_input
 
-    p.add_argument(
-        "puzzle",
-        type=opt.nonempty("puzzle file name"),
-        metavar="PUZZLE.json",
-        help="puzzle file (or a directory holding puzzle.json)",
-    )
+    add_puzzle_input(p, no_verify=False)
     p.add_argument("--json", action="store_true", help="print the full report as JSON on stdout")
     p.add_argument(
         "--max-reasons",
-        type=opt.count,
+        type=opt.integer(0),
         default=10,
         metavar="N",
         help="how many reasons to print for an invalid puzzle",

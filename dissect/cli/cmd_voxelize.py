@@ -18,43 +18,23 @@ FLAGS = {"up_a": "--up", "up_b": "--up"}
 def configure(p):
     from . import options as opt
 
-    p.add_argument(
-        "meshes",
-        nargs="+",
-        type=opt.nonempty("mesh file name"),
-        metavar="MESH",
-        help="one or two mesh files",
-    )
-    p.add_argument(
-        "--resolution",
-        "-r",
-        type=opt.resolution,
-        default=16,
-        metavar="N",
-        help="voxels along the longest side of the larger grid (4..64)",
-    )
-    p.add_argument(
+    opt.positional(p, "meshes", "mesh file name", "one or two mesh files", "MESH", nargs="+")
+    opt.resolution(p, "voxels along the longest side of the larger grid")
+    opt.up(
+        p,
         "--up",
+        "up",
+        "the mesh axis that points up (x, y, z, -x, -y, -z); it becomes +z. "
+        "Give once for both meshes or once per mesh. Default: {default}",
         action="append",
-        type=opt.axis,
-        metavar="AXIS",
         default=None,
-        help="the mesh axis that points up (x, y, z, -x, -y, -z); it becomes +z. "
-        "Give once for both meshes or once per mesh. Default: z",
     )
     p.add_argument(
         "--json",
         action="store_true",
         help='print {"pitch", "forms": [{"name", "dims", "voxels", "boundary_voxels"}]}',
     )
-    p.add_argument(
-        "-o",
-        "--output",
-        required=True,
-        type=opt.nonempty("output folder name"),
-        metavar="DIR",
-        help="output directory",
-    )
+    opt.output(p)
 
 
 def run(args) -> int:
@@ -67,11 +47,12 @@ def run(args) -> int:
     from dissect.core.io import check_output_dir, replaced_dir, write_json_atomic
     from dissect.core.progress import warn
     from dissect.render.draw import render_occupancy
+    from dissect.solver.design.params import ShapeParams
     from dissect.solver.voxelize import form_names, voxelize_one, voxelize_pair
 
     if len(args.meshes) > 2:
         raise InputError(f"give one or two meshes, not {len(args.meshes)}")
-    ups = args.up or ["z"]
+    ups = args.up or [ShapeParams.up_a]
     if len(ups) == 1:
         ups = ups * len(args.meshes)
     if len(ups) != len(args.meshes):

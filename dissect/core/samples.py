@@ -1,6 +1,6 @@
 """Small procedural puzzles with known answers, for tests, docs and demos.
 
-Every builder returns a `Puzzle` (see solver.puzzle). Forms after the first
+Every builder returns a `Puzzle` (see dissect.core.puzzle). Forms after the first
 are the same assembly under a proper rotation, so placements with non-trivial
 rotations are exercised without needing the solver.
 """

@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 from PIL import Image, ImageDraw
 
+from dissect.core.puzzle import Puzzle
+
 from .draw import Camera, piece_color, render, side_by_side, text_font
 
 
@@ -18,7 +20,7 @@ def form_image(
     return render(labels, colors, camera or Camera(), size)
 
 
-def pieces_image(puzzle, cell=(170, 150), columns: int = 6) -> Image.Image:
+def pieces_image(puzzle: Puzzle, cell=(170, 150), columns: int = 6) -> Image.Image:
     """Every piece alone (in its form-0 orientation), labelled with its id."""
     n = len(puzzle.pieces)
     rows = (n + columns - 1) // columns
@@ -36,7 +38,7 @@ def pieces_image(puzzle, cell=(170, 150), columns: int = 6) -> Image.Image:
     return out
 
 
-def puzzle_overview(puzzle) -> Image.Image:
+def puzzle_overview(puzzle: Puzzle) -> Image.Image:
     forms = [form_image(f.labels) for f in puzzle.forms]
     top = side_by_side(forms, [f.name for f in puzzle.forms])
     pieces = pieces_image(puzzle, columns=max(3, top.width // 170))

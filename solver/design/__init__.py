@@ -18,3 +18,18 @@ of two volumes), designer (`design_models`: voxel models -> puzzle), run
 (`run_design`: meshes -> files), portfolio (seeds in parallel, in processes
 or on Ray: `PortfolioParams`, `design_portfolio`).
 """
+
+from dissect.core.lazy import entry_points
+
+# The entry point: `design(mesh_a, mesh_b, params, resolution=, up_a=, up_b=, voxel_size_mm=,
+# out_dir=, ...) -> DesignResult` (run.run_design: meshes -> puzzle.json, report.json, pictures).
+__all__ = ["design", "Params", "ShapeParams", "PortfolioParams"]
+__getattr__, __dir__ = entry_points(
+    __name__,
+    {
+        "design": ".run:run_design",
+        "Params": ".params:Params",
+        "ShapeParams": ".params:ShapeParams",
+        "PortfolioParams": ".portfolio:PortfolioParams",
+    },
+)

@@ -6,7 +6,7 @@ remaining volumes no longer match well enough for co-seeding and
 co-expanding to find a common piece (docs/solver.md). When k pieces are left
 (k <= params.exact_end) the rest of the problem is small (about k M voxels
 per model), and it is stated here as one Boolean formula for a SAT solver
-(CaDiCaL through python-sat, as solver.interlock_sat):
+(CaDiCaL through python-sat, as interlock.exact):
 
 - a[f][v, j]: voxel v of the remaining volume of model f belongs to new
   piece j (pieces n+1 .. n+k, removed in this order after P_1..P_n; the last

@@ -5,8 +5,10 @@ is what `dissect design` runs: the paper plus the extensions measured to help
 
 Units: lengths in voxels (`_voxels`), times in seconds (`_s`); `_m` marks a
 quantity in units of M, the average piece size in voxels (noticeability
-budgets, piece sizes). Closed choices are `Literal`s checked at construction.
-`Params.to_dict()` is the flat `parameters` object of puzzle.json / report.json
+budgets, piece sizes). Closed choices are `Literal`s checked at construction;
+the run's own parameters and the shape's (`ShapeParams`) declare their
+ranges with dissect.core.params, checked at construction too and read by the
+command line and the batch. `Params.to_dict()` is the flat `parameters` object of puzzle.json / report.json
 (docs/puzzle-format.md), with the format's key names.
 """
 
@@ -17,14 +19,31 @@ from dataclasses import dataclass, field
 from typing import Literal, get_args
 
 from dissect.core.errors import InputError
+from dissect.core.params import SEED, UP_AXIS, VOXEL_SIZE_MM, check, param
 
 TransformRule = Literal["pca", "free", "identity"]
 Method = Literal["plan", "paper"]
+DEFAULT_METHOD: Method = "plan"  # what `dissect design` runs (Params.default)
 
 
 def _check_choice(name: str, value, choices) -> None:
     if value not in get_args(choices):
         raise InputError(f"`{name}` {value!r}: use one of {', '.join(get_args(choices))}")
+
+
+@dataclass(frozen=True)
+class ShapeParams:
+    """Section 3, the two voxel models: how finely the meshes are voxelized,
+    which mesh axis points up in each (it becomes +z), and the voxel's edge
+    written to puzzle.json (fab's and sim's default size)."""
+
+    resolution: int = param(16, lo=4, hi=64, unit="voxels")  # along the larger model's longest side
+    up_a: str = param("z", spec=UP_AXIS)
+    up_b: str = param("z", spec=UP_AXIS)
+    voxel_size_mm: float = param(8.0, spec=VOXEL_SIZE_MM)
+
+    def __post_init__(self):
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -177,10 +196,11 @@ GROUPS = (
 class Params:
     """Every parameter of one design run: the run's own three, then one group per step."""
 
-    pieces: int = 10  # m
-    seed: int = 0
-    time_limit_s: float = 600.0
-    method: Method = "paper"  # "plan": design.planned; "paper": the construction tree (5.1-5.4)
+    pieces: int = param(10, lo=2)  # m
+    seed: int = param(0, spec=SEED)
+    time_limit_s: float = param(600.0, lo=0, lo_open=True, unit="s")
+    # "plan": design.planned; "paper": the construction tree (5.1-5.4)
+    method: Method = param("paper", choices=get_args(Method))
     metrics: MetricsParams = field(default_factory=MetricsParams)
     seeding: SeedingParams = field(default_factory=SeedingParams)
     expanding: ExpandingParams = field(default_factory=ExpandingParams)
@@ -192,23 +212,15 @@ class Params:
     plan: PlanParams = field(default_factory=PlanParams)
 
     def __post_init__(self):
-        _check_choice("method", self.method, Method)
+        check(self)
 
     @classmethod
-    def default(
-        cls,
-        *,
-        pieces: int = 10,
-        seed: int = 0,
-        time_limit_s: float = 600.0,
-        method: Method = "plan",
-    ) -> Params:
+    def default(cls, *, method: Method = DEFAULT_METHOD, **run) -> Params:
         """The settings `dissect design` uses: the planned design by default, and
         for `method="paper"` the paper's parameters plus the extensions measured
-        to help (docs/solver.md)."""
-        return cls(pieces=pieces, seed=seed, time_limit_s=time_limit_s, method=method).but(
-            **EXTENSIONS
-        )
+        to help (docs/solver.md). `run`: pieces, seed, time_limit_s (by default
+        the fields' defaults)."""
+        return cls(method=method, **run).but(**EXTENSIONS)
 
     def but(self, **changes) -> Params:
         """A copy with some parameters changed, named flat (`w3=10`,

@@ -9,7 +9,8 @@ import numpy as np
 from dissect.core import steadiness
 from dissect.core.errors import InputError
 from dissect.core.io import write_json_atomic
-from dissect.core.progress import Progress, warn
+from dissect.core.progress import ProgressBar as Progress
+from dissect.core.progress import warn
 from dissect.render.preview import form_image
 from dissect.solver.outputs import write_run
 from dissect.solver.voxelize import form_names, voxelize_pair

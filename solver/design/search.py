@@ -22,6 +22,7 @@ import numpy as np
 
 from dissect.core.blocking import blocking_graphs, gi_fast, removable
 from dissect.core.grid import ahead, is_connected, shift
+from dissect.core.progress import SearchProgress
 
 from .alignments import candidate_transforms
 from .cocleaning import coclean, deleted_notice
@@ -545,7 +546,7 @@ def exact_end(
     deadline: float,
     best: State | None = None,
 ) -> State | None:
-    """The last m - n pieces by the exact search of solver.endgame_exact.
+    """The last m - n pieces by the exact search of design.endgame.
     Raises TimeLimit(best) when the deadline passes."""
     from .endgame import EndTimeLimit, finish
 
@@ -597,9 +598,12 @@ def _complete(child: State, inp: Inputs, params: Params, stats: Stats) -> State 
     return None
 
 
-def search(inp: Inputs, state: State, params: Params, stats: Stats, progress=None) -> State:
+def search(
+    inp: Inputs, state: State, params: Params, stats: Stats, progress: SearchProgress | None = None
+) -> State:
     """Depth-first search of the construction tree; returns a complete state
-    (m pieces). Raises TimeLimit with the deepest partial state."""
+    (m pieces). Raises TimeLimit with the deepest partial state. `progress(pieces
+    placed, stats)` is called at each node visited."""
     deadline = time.monotonic() + params.time_limit_s
     best = state
     # Each frame: (state, children list, next child index, path)

@@ -1,7 +1,7 @@
 """Exact search for an interlocking dissection of one voxel shape (SAT).
 
 `dissect interlock` cuts one shape into m pieces. The greedy construction
-tree (solver.search) builds pieces one at a time and never revisits a cut;
+tree (design.search) builds pieces one at a time and never revisits a cut;
 when piece sizes must be equal (within one voxel) or every intermediate
 assembly must interlock (recursive interlocking), it rarely gets there. This
 module states the whole problem as one Boolean formula and hands it to a SAT
@@ -19,7 +19,7 @@ shape and piece i (0-based below, ids are i + 1):
 - e[axis, a, b]: some voxel of piece a has its +axis neighbour in piece b
   (only "e implies such a voxel pair" is needed: every constraint below asks
   for blocking to exist, never for it to be absent), so the blocking graphs
-  of solver.blocking are G[+axis][a, b] = e[axis, a, b] and
+  of dissect.core.blocking are G[+axis][a, b] = e[axis, a, b] and
   G[-axis][a, b] = e[axis, b, a];
 - connectivity: each piece is a tree rooted at its lowest-numbered voxel,
   every other voxel having a face neighbour in the same piece one step
@@ -37,7 +37,7 @@ Constraints:
   reached within k steps or has a reached predecessor), m - 1 layers;
 - recursive interlocking (Song et al. 2012): every intermediate assembly
   [i, ..., m] with three or more pieces is interlocking with key i (the test
-  of solver.blocking.interlocking_key: the only sets of its pieces that can
+  of dissect.core.blocking.interlocking_key: the only sets of its pieces that can
   move are {i} and all the others). By induction along the order this needs
   no reachability: for every d, piece i + 1 is blocked by piece i or a piece
   after i + 1, and the pieces after i + 1 together are blocked by piece i or
@@ -70,6 +70,7 @@ from dissect.core.blocking import (
     is_generalized_interlocking,
 )
 from dissect.core.grid import DIR_VECTORS, FACE6
+from dissect.core.progress import Progress
 
 from ..sat import CHUNK_CONFLICTS, SOLVER, ClauseBuilder, spent_conflicts
 
@@ -378,7 +379,7 @@ def solve(
     model: str = "generalized",
     seed: int = 0,
     time_limit: float = 600.0,
-    progress=None,
+    progress: Progress | None = None,
     portfolio: int | None = None,
     max_conflicts: int | None = None,
 ) -> tuple[np.ndarray, list[int], ExactStats]:
@@ -388,8 +389,8 @@ def solve(
     Returns (labels int32 grid with ids 1..m, removal direction index of
     pieces 1..m-1, stats). Raises ExactTimeLimit after `time_limit` seconds,
     Infeasible when no such puzzle exists, ExactBudget after about
-    `max_conflicts` conflicts (a deterministic limit). `progress(conflicts,
-    seconds)` is called between solver chunks.
+    `max_conflicts` conflicts (a deterministic limit). `progress(None, m,
+    "exact search: N conflicts")` is called between solver chunks.
 
     `portfolio` solvers (default PORTFOLIO[model]), each on the formula
     with its own seeded voxel numbering, take turns of CHUNK_CONFLICTS
@@ -435,7 +436,7 @@ def solve(
             conflicts[j] = spent_conflicts(s, turn // P + 1)
             stats.conflicts = sum(conflicts)
             if progress:
-                progress(stats.conflicts, time.perf_counter() - t0)
+                progress(None, m, f"exact search: {stats.conflicts} conflicts")
             if res is None:
                 if max_conflicts is not None and stats.conflicts >= max_conflicts:
                     stats.seconds["solve"] = time.perf_counter() - t1

@@ -1,4 +1,4 @@
-"""The paper's construction tree (solver.search) on ONE shape.
+"""The paper's construction tree (dissect.solver.design.search) on ONE shape.
 
 The solver designs pieces for two models at once. Given the same grid as both
 models and the identity transform rule, co-seeding pairs every seed voxel with
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from dissect.core.progress import SearchProgress
 from dissect.solver.design.params import Params
 from dissect.solver.design.search import search
 from dissect.solver.design.state import (
@@ -70,7 +71,7 @@ def solve(
     hi: int,
     seed: int = 0,
     time_limit: float = 600.0,
-    progress=None,
+    progress: SearchProgress | None = None,
 ) -> tuple[np.ndarray, list[int], dict]:
     """Cut `occ` into m generalized-interlocking pieces of lo..hi voxels with
     the construction tree. Returns (labels 1..m, removal directions of pieces

@@ -1,6 +1,6 @@
 """Procedural puzzles for testing and benchmarking the manual (any number of
 pieces, a valid disassembly order, no solver needed). They are not
-interlocking; solver.samples.nested_cups() is the small interlocking one.
+interlocking; dissect.core.samples.nested_cups() is the small interlocking one.
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ def peeled_grid(n_pieces: int = 25, size=(8, 8, 8), seed: int = 0):
 def peeled(
     n_pieces: int = 25, size=(8, 8, 8), forms: int = 2, seed: int = 0, voxel_size_mm: float = 10.0
 ) -> Puzzle:
-    """A peeled box as a puzzle; extra forms are the box rotated (solver.samples.make_puzzle)."""
+    """A peeled box as a puzzle; extra forms are the box rotated (dissect.core.samples.make_puzzle)."""
     grid, order = peeled_grid(n_pieces, size, seed)
     return make_puzzle(grid, order, f"peeled{n_pieces}", forms, voxel_size_mm=voxel_size_mm)
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from dissect.core.errors import InputError
 from dissect.core.grid import DIR_INDEX, DIR_NAMES, opposite
+from dissect.core.puzzle import Puzzle
 
 
 @dataclass(frozen=True)
@@ -103,7 +104,7 @@ def takeapart_section(form, k: int) -> Section:
     return Section("takeapart", k, tuple(moves))
 
 
-def plan(puzzle) -> list[Section]:
+def plan(puzzle: Puzzle) -> list[Section]:
     """Build form 1; then for each further form: take the previous one apart
     and build it. Raises InputError for a disassembly list that does not
     cover all pieces but one."""

@@ -12,10 +12,12 @@ from __future__ import annotations
 import numpy as np
 
 from dissect.core.io import write_json_atomic
-from dissect.core.progress import Progress, warn
+from dissect.core.progress import ProgressBar, warn
+from dissect.solver.design.params import ShapeParams
 from dissect.solver.outputs import write_run
 
-from .search import Request, Result, failure_message, interlock, piece_sizes, summary, to_puzzle
+from .methods import Result, failure_message, interlock, piece_sizes, summary, to_puzzle
+from .request import Request
 from .shape import load_shape
 
 
@@ -23,28 +25,27 @@ def run_interlock(
     spec: str,
     req: Request,
     out_dir,
-    resolution: int = 16,
-    up: str = "z",
-    voxel_size_mm: float = 8.0,
+    resolution: int = ShapeParams.resolution,
+    up: str = ShapeParams.up_a,
+    voxel_size_mm: float = ShapeParams.voxel_size_mm,
     quiet: bool = False,
 ) -> tuple[Result, str]:
-    """Returns (result, failure message or ""). Raises InputError on bad input."""
+    """Cut the shape `spec` (a mesh file, voxelized at `resolution` with its
+    axis `up` up, or cube:N / box:AxBxC) as `req` asks and write the run into
+    `out_dir` (the module doc), voxels of `voxel_size_mm` mm. Returns (result,
+    failure message or ""). Raises InputError on bad input."""
     from dissect.core.verify import verify
     from dissect.solver.design.run import check_values
 
-    from .search import check_request
+    from .methods import check_request
 
     check_values(voxel_size_mm=voxel_size_mm, time_limit_s=req.time_limit_s)
     shape = load_shape(spec, resolution, up)
     for w in shape.warnings:
         warn(w)
     check_request(shape.voxels, req)
-    bar = Progress("interlock", total=req.pieces, quiet=quiet)
-
-    def on_progress(note, done):
-        bar.update(done, note=note)
-
-    res = interlock(shape.occupancy, req, on_progress)
+    bar = ProgressBar("interlock", total=req.pieces, quiet=quiet)
+    res = interlock(shape.occupancy, req, bar)
     bar.close("done" if res.labels is not None else "failed")
     res.report["shape"] = shape.name
     message = ""

@@ -1,6 +1,6 @@
 """puzzle -> print job: the whole of `dissect fab`, callable in-process.
 
-    run_fab(puzzle, printer_name, out_dir, ...) -> manifest dict
+    fabricate(puzzle, printer_name, out_dir, ...) -> manifest dict
 
 Steps (docs/fab.md): validate every input; per piece the inset solid, its
 exterior faces, print orientation and label face; the fit check; plates;
@@ -16,7 +16,6 @@ Units: mm, mm^2, mm^3, g, seconds; +z up.
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,23 +24,22 @@ import numpy as np
 
 from dissect.core.errors import InputError, RunFailure
 from dissect.core.io import check_output_dir, replaced_dir, write_bytes_atomic, write_json_atomic
-from dissect.core.progress import warn
+from dissect.core.progress import Progress, warn
+from dissect.core.puzzle import Puzzle, load
 
-from . import faces as facemod
+from . import exposure, meshio, orient, plates, profiles, slicer
 from . import manifest as fab_manifest
-from . import meshio, orient, plates, profiles, slicer
 from .labels import (
-    DEFAULT_DEPTH_MM,
     MIN_DEPTH_MM,
     LabelPlacement,
     TextCutter,
     engrave,
     up_direction,
 )
+from .params import FabParams, FabSettings, settle
 from .solid import SolidMesh, from_manifold, inset_solid, to_manifold
 
 GAP_TOLERANCE_MM = 1e-3  # the clearance check allows 1 micrometre
-MAX_VOXEL_SIZE_MM = 1000.0
 _TURN = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1]])  # 90 degrees about +z
 
 
@@ -58,15 +56,7 @@ class PieceJob:
     info: dict = field(default_factory=dict)
 
 
-def _check_number(value, what: str, unit: str = "mm") -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise InputError(f"{what} must be a number of {unit}, got {value!r}")
-    return float(value)
-
-
-def _load_puzzle(puzzle):
-    from dissect.core.puzzle import Puzzle, load
-
+def _load_puzzle(puzzle) -> Puzzle:
     if isinstance(puzzle, Puzzle):
         return puzzle
     if isinstance(puzzle, (str, Path)):
@@ -144,46 +134,20 @@ def _centred_mesh(mesh: SolidMesh, R) -> SolidMesh:
     return SolidMesh(pts, mesh.faces)
 
 
-def validate(
-    puzzle,
-    printer_name,
-    out_dir,
-    voxel_size_mm,
-    clearance_mm,
-    slicer_config,
-    label_depth_mm,
-    labels: bool = True,
-):
-    """Every input check that needs no geometry; returns (puzzle, printer, s, c, user_ini).
-    Messages name the parameter, or where a value not given came from (the
-    puzzle's voxel_size_mm, the printer profile's clearance)."""
+def validate(puzzle: Puzzle | str | Path, printer_name: str, out_dir, params: FabParams):
+    """Every input check that needs no geometry; returns (puzzle, printer,
+    settings, user_ini), settings the FabSettings of this puzzle and printer
+    (fab.params.settle: messages name the parameter, or where a value not
+    given came from, the puzzle's voxel_size_mm or the printer profile's
+    clearance)."""
+    slicer_config = params.slicer_config
     inputs = [puzzle if isinstance(puzzle, (str, Path)) else None, slicer_config, printer_name]
     puzzle = _load_puzzle(puzzle)
     printer = profiles.load(printer_name)
-    if voxel_size_mm is None:
-        s, s_what = puzzle.voxel_size_mm, "the puzzle's voxel_size_mm"
-    else:
-        s, s_what = _check_number(voxel_size_mm, "`voxel_size_mm`"), "`voxel_size_mm`"
-    if not 0 < s <= MAX_VOXEL_SIZE_MM:
-        raise InputError(f"{s_what} must be > 0 and <= {MAX_VOXEL_SIZE_MM:g} mm, got {s:g}")
-    if clearance_mm is None:
-        c, c_what = printer.default_clearance_mm, f"the default clearance of printer {printer.key}"
-    else:
-        c, c_what = _check_number(clearance_mm, "`clearance_mm`"), "`clearance_mm`"
-    if c < 0:
-        raise InputError(f"{c_what} must be >= 0 mm, got {c:g}")
-    if c >= s / 2:
-        raise InputError(f"{c_what} ({c:g} mm) must be below half a voxel: {s_what} is {s:g} mm")
-    if labels:
-        depth = _check_number(label_depth_mm, "`label_depth_mm`")
-        if not 0 < depth < s / 2:
-            raise InputError(
-                f"`label_depth_mm` must be > 0 mm and below half a voxel, got {depth:g} mm "
-                f"({s_what} is {s:g} mm)"
-            )
+    settings = settle(params, puzzle.voxel_size_mm, printer)
     user_ini = check_slicer_config(printer, slicer_config)
     check_output_dir(out_dir, inputs=inputs)
-    return puzzle, printer, float(s), float(c), user_ini
+    return puzzle, printer, settings, user_ini
 
 
 def check_slicer_config(printer, slicer_config):
@@ -199,31 +163,31 @@ def check_slicer_config(printer, slicer_config):
     return slicer.read_user_ini(slicer_config)
 
 
-def _plan_pieces(puzzle, printer, s, c, labels, depth, step) -> list[PieceJob]:
+def _plan_pieces(puzzle: Puzzle, printer, fs: FabSettings, step) -> list[PieceJob]:
     """Solids, faces, stance and label per piece; InputError if one cannot fit."""
-    h = c / 2
+    s, c, h, depth = fs.voxel_mm, fs.clearance_mm, fs.inset_mm, fs.label_depth_mm
     usable = printer.usable_bed_mm
     height = printer.build_volume_mm[2]
     jobs, misfits = [], []
     for p in sorted(puzzle.pieces, key=lambda p: p.id):
         job = PieceJob(p.id, p.voxels, inset_solid(p.voxels, s, h))
-        fs, d = None, depth
-        if labels:
-            fs = facemod.face_set(p, puzzle.forms, s, h)
-            d = orient.effective_depth(fs, depth)
+        faces, d = None, depth
+        if fs.labels:
+            faces = exposure.face_set(p, puzzle.forms, s, h)
+            d = orient.effective_depth(faces, depth)
             if d < MIN_DEPTH_MM:
                 warn(
                     f"piece {p.id}: no wall is thick enough for a {MIN_DEPTH_MM} mm engraving; "
                     "it gets no label"
                 )
-                fs = None
+                faces = None
             elif d < depth:
                 warn(
                     f"piece {p.id}: label engraved {d:.2f} mm deep (walls are thinner than "
                     f"twice {depth:g} mm)"
                 )
         job.stance, job.label, _ = orient.plan(
-            job.base, fs, d, p.id, fits=lambda st: plates.fits(st.size_mm, usable, height)
+            job.base, faces, d, p.id, fits=lambda st: plates.fits(st.size_mm, usable, height)
         )
         if job.stance is None:
             misfits.append(job)
@@ -261,8 +225,9 @@ def _label_up(R: np.ndarray, face_dir: int) -> int:
     return orient.rotate_dir(R.T, up_direction(orient.rotate_dir(R, face_dir)))
 
 
-def _gap_check(puzzle, jobs, s, c) -> dict:
+def _gap_check(puzzle: Puzzle, jobs: list[PieceJob], fs: FabSettings) -> dict:
     """Smallest distance between two touching pieces in each assembled form (mm)."""
+    s, c = fs.voxel_mm, fs.clearance_mm
     by_id = {j.id: j for j in jobs}
     out = {}
     for k, form in enumerate(puzzle.forms):
@@ -283,41 +248,32 @@ def _gap_check(puzzle, jobs, s, c) -> dict:
     return out
 
 
-def run_fab(
-    puzzle,
+def fabricate(
+    puzzle: Puzzle | str | Path,
     printer_name: str,
     out_dir,
+    params: FabParams | None = None,
     *,
-    voxel_size_mm: float | None = None,
-    clearance_mm: float | None = None,
-    labels: bool = True,
-    slicer_config=None,
-    progress=None,
-    label_depth_mm: float = DEFAULT_DEPTH_MM,
-    gcode: bool = True,
+    progress: Progress | None = None,
 ) -> dict:
-    """Fabricate `puzzle` (a solver.puzzle.Puzzle or a path) for the printer
-    profile `printer_name` into `out_dir`; returns the manifest (also written
-    as out_dir/manifest.json). `progress(done, total, note)` is called as work
-    proceeds (total can grow once the plates are known). Raises InputError
-    for bad input (nothing written) and RunFailure if slicing fails."""
-    puzzle, printer, s, c, user_ini = validate(
-        puzzle,
-        printer_name,
-        out_dir,
-        voxel_size_mm,
-        clearance_mm,
-        slicer_config,
-        label_depth_mm,
-        labels,
-    )
-    h = c / 2
+    """Fabricate `puzzle` (a dissect.core.puzzle.Puzzle or a path) for the
+    printer profile `printer_name` into `out_dir` with `params` (FabParams:
+    voxel edge, clearance, labels and their depth, slicing and its
+    configuration; None: its defaults). Returns the
+    manifest (also written as out_dir/manifest.json). `progress(done, total,
+    note)` is called as work proceeds (total can grow once the plates are
+    known). Raises InputError for bad input (nothing written) and RunFailure
+    if slicing fails."""
+    params = params or FabParams()
+    puzzle, printer, fs, user_ini = validate(puzzle, printer_name, out_dir, params)
+    slicer_config = params.slicer_config
+    s, c, h = fs.voxel_mm, fs.clearance_mm, fs.inset_mm
     if s - c < printer.min_wall_mm:
         warn(
             f"voxels of {s:g} mm less the {c:g} mm clearance leave walls thinner than "
             f"{printer.name}'s minimum wall of {printer.min_wall_mm:g} mm"
         )
-    exe = slicer.find() if (gcode and printer.sliceable) else None
+    exe = slicer.find() if (params.gcode and printer.sliceable) else None
     n = len(puzzle.pieces)
     state = {"done": 0, "total": 2 * n + len(puzzle.forms) + 1}
 
@@ -327,7 +283,7 @@ def run_fab(
         if progress:
             progress(state["done"], state["total"], note)
 
-    jobs = _plan_pieces(puzzle, printer, s, c, labels, label_depth_mm, step)
+    jobs = _plan_pieces(puzzle, printer, fs, step)
 
     # plates
     footprints = [(j.stance.size_mm[0], j.stance.size_mm[1]) for j in jobs]
@@ -367,7 +323,7 @@ def run_fab(
         j.final = solid
         step(f"piece {j.id}: label" if j.label else f"piece {j.id}: solid")
 
-    gaps = _gap_check(puzzle, jobs, s, c)
+    gaps = _gap_check(puzzle, jobs, fs)
     for _ in puzzle.forms:
         step("clearance check")
 
@@ -419,17 +375,14 @@ def run_fab(
         manifest = fab_manifest.build(
             puzzle,
             printer,
-            s,
-            c,
-            labels,
-            jobs,
-            names,
-            plate_list,
-            gaps,
-            slicer.version(exe) if exe else None,
-            slicer_config,
-            label_depth_mm,
-            form_files,
+            fs,
+            jobs=jobs,
+            names=names,
+            plates=plate_list,
+            gaps=gaps,
+            slicer_version=slicer.version(exe) if exe else None,
+            slicer_config=slicer_config,
+            form_files=form_files,
         )
         write_json_atomic(tmp / "manifest.json", manifest)
         step("outputs written")

@@ -1,6 +1,6 @@
 """A piece's exterior voxel faces and what surrounds them in the assembled forms.
 
-A face is (local voxel, direction index into solver.grid.DIR_NAMES): the side
+A face is (local voxel, direction index into dissect.core.grid.DIR_NAMES): the side
 of the voxel whose neighbour is not in the piece. In form k the piece sits at
 R v + t, so the face points along R d there and is *hidden* when that
 neighbour is a voxel of another piece, *exposed* when it is empty or outside
@@ -74,8 +74,8 @@ def run_length(voxels: np.ndarray, vox: np.ndarray, dirs: np.ndarray) -> np.ndar
 
 
 def face_set(piece, forms, voxel_size_mm: float, inset_mm: float) -> FaceSet:
-    """All exterior faces of `piece` (solver.puzzle.Piece) with their exposure
-    across `forms` (solver.puzzle.Form, in the placements' order)."""
+    """All exterior faces of `piece` (dissect.core.puzzle.Piece) with their exposure
+    across `forms` (dissect.core.puzzle.Form, in the placements' order)."""
     vox, dirs = boundary_faces(piece.voxels)
     exposed = np.zeros(len(dirs), dtype=np.int64)
     for k, form in enumerate(forms):

@@ -6,12 +6,12 @@ Two models of interlocking (docs/interlock.md):
   rule 3);
 - "recursive" (Song et al. 2012): along the disassembly order every
   intermediate assembly of three or more pieces is interlocking with a single
-  key, the piece removed next (solver.blocking.interlocking_key), and that
+  key, the piece removed next (dissect.core.blocking.interlocking_key), and that
   key moves along its removal direction only.
 
-Two methods: the paper's construction tree (solver.interlock_tree, which
-runs solver.search unchanged) and an exact SAT formulation
-(solver.interlock_sat). `auto` picks the one measured to be better for the
+Two methods: the paper's construction tree (interlock.tree, which
+runs design.search unchanged) and an exact SAT formulation
+(interlock.exact). `auto` picks the one measured to be better for the
 request (docs/interlock.md, docs/benchmarks.md).
 
 Piece ids are 1..m in disassembly order (piece 1 leaves first, piece m
@@ -22,60 +22,24 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import KW_ONLY, asdict, dataclass, field
-from typing import Literal, get_args
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from dissect.core.errors import InputError
 from dissect.core.grid import DIR_NAMES
+from dissect.core.progress import Progress
+from dissect.core.puzzle import Puzzle
 from dissect.solver.design.designer import MIN_PIECE_VOXELS
 
-Model = Literal["generalized", "recursive"]
-Method = Literal["auto", "exact", "tree"]
-MODELS = get_args(Model)
-METHODS = get_args(Method)
+from .request import Request
+
 # Above this many voxels `auto` uses the tree for generalized interlocking
 # without --equal: measured on 5^3 (m = 8) and 6^3 (m = 10) cubes, the tree
 # finds puzzles in 20-30 s where the exact search found none in 90 s (its
 # formula grows with voxels x piece size and voxels x pieces^2).
 EXACT_AUTO_MAX_VOXELS = 64
 EQUAL_FIRST_CONFLICTS = 200_000  # exact search without --equal: equal sizes first (about 30 s)
-
-
-@dataclass(frozen=True)
-class Request:
-    """What to cut: `pieces` pieces, all within one voxel of each other with
-    `equal`, interlocking by `model`, searched by `method`. The choices are
-    checked here; sizes against the shape by `check_request`."""
-
-    pieces: int
-    _: KW_ONLY
-    equal: bool = False
-    model: Model = "generalized"
-    method: Method = "auto"
-    seed: int = 0
-    time_limit_s: float = 600.0
-
-    def __post_init__(self):
-        if self.model not in MODELS:
-            raise InputError(f"`model` {self.model!r}: use one of {', '.join(MODELS)}")
-        if self.method not in METHODS:
-            raise InputError(f"`method` {self.method!r}: use one of {', '.join(METHODS)}")
-        if self.method == "tree" and self.model == "recursive":
-            raise InputError(
-                "`method` tree builds generalized interlocking only (the construction tree "
-                "checks generalized interlocking of each step); use `method` exact or auto "
-                "for `model` recursive"
-            )
-        if not self.time_limit_s > 0:
-            raise InputError(f"`time_limit_s` {self.time_limit_s}: must be positive")
-
-    def to_dict(self) -> dict:
-        """The `request` object of report.json."""
-        d = asdict(self)
-        d["time_limit"] = d.pop("time_limit_s")
-        return d
 
 
 @dataclass
@@ -93,7 +57,7 @@ class Result:
 def size_bounds(voxels: int, m: int, equal: bool) -> tuple[int, int]:
     """Allowed piece sizes (voxels). `equal`: all within one voxel, i.e.
     floor(V/m) .. ceil(V/m). Otherwise the solver's default band
-    [0.6 M, 1.4 M] with M = V/m (solver.params)."""
+    [0.6 M, 1.4 M] with M = V/m (design.params)."""
     from dissect.solver.design.params import Params
 
     q, r = divmod(voxels, m)
@@ -107,8 +71,6 @@ def size_bounds(voxels: int, m: int, equal: bool) -> tuple[int, int]:
 def check_request(voxels: int, req: Request) -> None:
     """Bad requests exit 2 with one line (InputError)."""
     m = req.pieces
-    if m < 2:
-        raise InputError(f"`pieces` {m}: an interlocking puzzle needs at least 2 pieces")
     if voxels / m < MIN_PIECE_VOXELS:
         raise InputError(
             f"`pieces` {m} is too many for {voxels} voxels (at most {voxels // MIN_PIECE_VOXELS}, "
@@ -126,10 +88,10 @@ def choose_method(voxels: int, req: Request) -> str:
     return "tree"
 
 
-def interlock(occ: np.ndarray, req: Request, progress=None) -> Result:
+def interlock(occ: np.ndarray, req: Request, progress: Progress | None = None) -> Result:
     """Cut the bool grid `occ` (+z up) into req.pieces pieces. Never raises
     for a search that fails: the Result says why (`failure`).
-    `progress(note: str, done: int | None)` is called now and then."""
+    `progress(pieces placed or None, req.pieces, note)` is called now and then."""
     from . import exact as interlock_sat
     from . import tree as interlock_tree
 
@@ -153,13 +115,8 @@ def interlock(occ: np.ndarray, req: Request, progress=None) -> Result:
     }
     t0 = time.perf_counter()
     if method == "exact":
-
-        def on_chunk(conflicts, seconds):
-            if progress:
-                progress(f"exact search: {conflicts} conflicts", None)
-
         try:
-            labels, dirs, stats = _exact(occ, req, lo, hi, voxels, on_chunk, report)
+            labels, dirs, stats = _exact(occ, req, lo, hi, voxels, progress, report)
         except (interlock_sat.ExactTimeLimit, interlock_sat.Infeasible) as exc:
             report["search"] = exc.stats.to_dict()
             why = "time" if isinstance(exc, interlock_sat.ExactTimeLimit) else "infeasible"
@@ -169,7 +126,11 @@ def interlock(occ: np.ndarray, req: Request, progress=None) -> Result:
 
         def on_node(depth, stats):
             if progress:
-                progress(f"backtracks {stats.backtracks} candidates {stats.candidates}", depth)
+                progress(
+                    depth,
+                    req.pieces,
+                    f"backtracks {stats.backtracks} candidates {stats.candidates}",
+                )
 
         try:
             labels, dirs, stats = interlock_tree.solve(
@@ -192,7 +153,7 @@ def interlock(occ: np.ndarray, req: Request, progress=None) -> Result:
     return Result(labels, dirs, method, report, seconds=seconds)
 
 
-def _exact(occ, req: Request, lo: int, hi: int, voxels: int, on_chunk, report: dict):
+def _exact(occ, req: Request, lo: int, hi: int, voxels: int, progress, report: dict):
     """The exact search. Without --equal it first tries equal sizes (a subset
     of the allowed band whose formula is smaller and, measured on the 4^3
     cube, solved several times faster) for EQUAL_FIRST_CONFLICTS conflicts,
@@ -212,7 +173,7 @@ def _exact(occ, req: Request, lo: int, hi: int, voxels: int, on_chunk, report: d
                 req.model,
                 req.seed,
                 req.time_limit_s,
-                on_chunk,
+                progress,
                 max_conflicts=EQUAL_FIRST_CONFLICTS,
             )
             report["stage"] = "equal sizes first"
@@ -227,11 +188,13 @@ def _exact(occ, req: Request, lo: int, hi: int, voxels: int, on_chunk, report: d
         from .exact import ExactStats, ExactTimeLimit
 
         raise ExactTimeLimit(ExactStats())
-    return interlock_sat.solve(occ, req.pieces, lo, hi, req.model, req.seed, left, on_chunk)
+    return interlock_sat.solve(occ, req.pieces, lo, hi, req.model, req.seed, left, progress)
 
 
-def to_puzzle(shape, labels: np.ndarray, dirs: list[int], voxel_size_mm: float, meta: dict):
-    """The one-form puzzle (solver.puzzle) of a result: pieces in form-0
+def to_puzzle(
+    shape, labels: np.ndarray, dirs: list[int], voxel_size_mm: float, meta: dict
+) -> Puzzle:
+    """The one-form puzzle (dissect.core.puzzle.Puzzle) of a result: pieces in form-0
     coordinates, the disassembly list in id order (piece m stays)."""
     from dissect.core.puzzle import from_label_grids
 

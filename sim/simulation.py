@@ -12,10 +12,13 @@ from __future__ import annotations
 
 from dissect.core.errors import InputError
 from dissect.core.hold import hold_g, weakest_sets
+from dissect.core.progress import Progress
+from dissect.core.puzzle import Puzzle
 
 from . import scenarios
 from .loads import static_report
-from .model import SimParams, build_form
+from .model import build_form
+from .params import SimParams
 from .verdict import judge, relative_motion
 
 TEST_FAMILIES = ("shake", "drop")
@@ -26,10 +29,10 @@ def _round(x: float, nd: int = 4) -> float:
     return float(round(float(x), nd))
 
 
-def check_request(
-    puzzle, forms, tests, params: SimParams, checks=CHECKS
-) -> tuple[list[int], tuple[str, ...]]:
-    """Validate the request; returns (form indices, test families). InputError on nonsense."""
+def check_request(puzzle: Puzzle, forms, tests, checks=CHECKS) -> tuple[list[int], tuple[str, ...]]:
+    """Validate the request (the forms, test families and checks; SimParams
+    checks its own ranges when it is made); returns (form indices, test
+    families). InputError on nonsense."""
     names = [f.name for f in puzzle.forms]
     if forms is None or forms == "all" or forms == ["all"]:
         idx = list(range(len(names)))
@@ -51,31 +54,6 @@ def check_request(
         raise InputError(
             f"`checks` must name some of {','.join(CHECKS)}, got {','.join(checks) or 'nothing'}"
         )
-    p = params
-    ranges = [
-        (
-            p.friction >= 0 and p.friction <= 2,
-            f"friction must be between 0 and 2, got {p.friction}",
-        ),
-        (
-            p.fit_pressure_kpa >= 0 and p.fit_pressure_kpa <= 1000,
-            f"fit pressure must be between 0 and 1000 kPa, got {p.fit_pressure_kpa}",
-        ),
-        (0 < p.drop_height_m <= 10, f"drop height must be in (0, 10] m, got {p.drop_height_m}"),
-        (1 <= p.drops <= 200, f"drops must be between 1 and 200, got {p.drops}"),
-        (0 < p.density_g_cm3 <= 25, f"density must be in (0, 25] g/cm3, got {p.density_g_cm3}"),
-        (0 < p.shake_hz <= 50, f"shake frequency must be in (0, 50] Hz, got {p.shake_hz}"),
-        (
-            0 <= p.shake_amplitude_mm <= 200,
-            f"shake amplitude must be in [0, 200] mm, got {p.shake_amplitude_mm}",
-        ),
-        (0 < p.shake_seconds <= 60, f"shake duration must be in (0, 60] s, got {p.shake_seconds}"),
-        (0 < p.time_step_s <= 0.002, f"time step must be in (0, 0.002] s, got {p.time_step_s}"),
-        (p.tol_voxels > 0 and p.tol_degrees > 0, "tolerances must be positive"),
-    ]
-    for ok, msg in ranges:
-        if not ok:
-            raise InputError(msg)
     return idx, tests
 
 
@@ -115,7 +93,7 @@ def failure_line(rec: dict) -> str:
 
 
 def simulate(
-    puzzle,
+    puzzle: Puzzle,
     *,
     params: SimParams | None = None,
     forms=None,
@@ -124,7 +102,7 @@ def simulate(
     seed=0,
     strict: bool = False,
     checks=CHECKS,
-    progress=None,
+    progress: Progress | None = None,
     out_dir=None,
     render: bool = True,
 ) -> dict:
@@ -147,7 +125,7 @@ def simulate(
     if voxel_size_mm is not None and not (float(voxel_size_mm) > 0):
         raise InputError(f"voxel size must be a positive number of mm, got {voxel_size_mm}")
     checks = tuple(checks)
-    idx, tests = check_request(puzzle, forms, tests, params, checks)
+    idx, tests = check_request(puzzle, forms, tests, checks)
     dynamic = "dynamic" in checks
     specs = scenarios.test_specs(tests, params.drops, int(seed)) if dynamic else []
     total = len(idx) * (len(specs) + ("static" in checks))

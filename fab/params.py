@@ -1,0 +1,92 @@
+"""What a print job is asked for (`FabParams`) and what it works with (`FabSettings`).
+
+`FabParams` are the caller's choices, each with its unit and range
+(dissect.core.params, checked when they are made): the voxel edge and the
+clearance (None: the puzzle's voxel size, the printer profile's default
+clearance), the engraved labels and their depth, whether to slice and with
+what PrusaSlicer configuration.
+`FabSettings` are those choices settled against the puzzle and the printer
+(`settle`, which checks what depends on both, such as the clearance below
+half a voxel): the one object the steps of the print job share instead of
+passing the voxel edge, the clearance, the labels and their depth one by
+one. Plain data and the standard library (the command line reads the
+declarations). Units: mm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from dissect.core.errors import InputError
+from dissect.core.params import VOXEL_SIZE_MM, check, param
+
+
+@dataclass(frozen=True)
+class FabParams:
+    """The print job's parameters (None: from the puzzle or the printer profile)."""
+
+    voxel_size_mm: float | None = param(None, spec=VOXEL_SIZE_MM)
+    clearance_mm: float | None = param(None, kind=float, lo=0, unit="mm")  # between mating faces
+    labels: bool = True  # engrave each piece's id
+    label_depth_mm: float = param(0.6, lo=0, lo_open=True, unit="mm")
+    gcode: bool = True  # slice the plates when PrusaSlicer is installed
+    slicer_config: str | None = (
+        None  # the user's own PrusaSlicer .ini (None: made from the profile)
+    )
+
+    def __post_init__(self):
+        check(self)
+
+
+@dataclass(frozen=True)
+class FabSettings:
+    """FabParams settled for one puzzle and printer: every length known (mm).
+    `voxel_what` / `clearance_what` say where a value came from, for messages."""
+
+    voxel_mm: float
+    clearance_mm: float
+    labels: bool
+    label_depth_mm: float
+    voxel_what: str = "`voxel_size_mm`"
+    clearance_what: str = "`clearance_mm`"
+
+    @property
+    def inset_mm(self) -> float:
+        """How far every exterior face moves in: half the clearance."""
+        return self.clearance_mm / 2
+
+
+def clearance(params: FabParams, printer) -> tuple[float, str]:
+    """(the clearance in mm, where it came from): the parameter, or the
+    printer profile's default; InputError when below 0."""
+    if params.clearance_mm is None:
+        c, what = printer.default_clearance_mm, f"the default clearance of printer {printer.key}"
+    else:
+        c, what = float(params.clearance_mm), "`clearance_mm`"
+    if c < 0:
+        raise InputError(f"{what} must be >= 0 mm, got {c:g}")
+    return c, what
+
+
+def settle(params: FabParams, puzzle_voxel_mm: float, printer) -> FabSettings:
+    """The settings of a print job of a puzzle whose voxel edge is
+    `puzzle_voxel_mm` on `printer` (a fab.profiles.Printer). InputError for a
+    voxel size out of range, a clearance of half a voxel or more, or (with
+    labels) a label depth of half a voxel or more; messages name the
+    parameter, or where a value not given came from."""
+    if params.voxel_size_mm is None:
+        s, s_what = puzzle_voxel_mm, "the puzzle's voxel_size_mm"
+        if not VOXEL_SIZE_MM.accepts(s):
+            raise InputError(f"{s_what} {VOXEL_SIZE_MM.problem(s)}")
+    else:
+        s, s_what = params.voxel_size_mm, "`voxel_size_mm`"
+    c, c_what = clearance(params, printer)
+    if c >= s / 2:
+        raise InputError(f"{c_what} ({c:g} mm) must be below half a voxel: {s_what} is {s:g} mm")
+    depth = params.label_depth_mm
+    if params.labels and not depth < s / 2:
+        raise InputError(
+            f"`label_depth_mm` must be > 0 mm and below half a voxel, got {depth:g} mm "
+            f"({s_what} is {s:g} mm)"
+        )
+    return FabSettings(float(s), float(c), params.labels, float(depth), s_what, c_what)
