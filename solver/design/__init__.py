@@ -15,7 +15,7 @@
 and the plumbing: state (the construction state and the types every designer shares:
 `make_inputs`, `Stats`, `TimeLimit`, `NoSolution`), alignments (FFT overlap
 of two volumes), designer (`design_models`: voxel models -> puzzle), run
-(`run_design`: meshes -> files), portfolio (seeds in parallel, in processes
+(`run_design`, the package's `design`: meshes -> files), portfolio (seeds in parallel, in processes
 or on Ray: `PortfolioParams`, `design_portfolio`).
 """
 
