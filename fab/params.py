@@ -40,15 +40,12 @@ class FabParams:
 
 @dataclass(frozen=True)
 class FabSettings:
-    """FabParams settled for one puzzle and printer: every length known (mm).
-    `voxel_what` / `clearance_what` say where a value came from, for messages."""
+    """FabParams settled for one puzzle and printer: every length known (mm)."""
 
     voxel_mm: float
     clearance_mm: float
     labels: bool
     label_depth_mm: float
-    voxel_what: str = "`voxel_size_mm`"
-    clearance_what: str = "`clearance_mm`"
 
     @property
     def inset_mm(self) -> float:
@@ -89,4 +86,4 @@ def settle(params: FabParams, puzzle_voxel_mm: float, printer) -> FabSettings:
             f"`label_depth_mm` must be > 0 mm and below half a voxel, got {depth:g} mm "
             f"({s_what} is {s:g} mm)"
         )
-    return FabSettings(float(s), float(c), params.labels, float(depth), s_what, c_what)
+    return FabSettings(float(s), float(c), params.labels, float(depth))

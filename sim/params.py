@@ -18,6 +18,8 @@ from dissect.core.params import FIT_PRESSURE_KPA, check, param
 # 0.25 is the middle of that range.
 DEFAULT_FRICTION = 0.25
 PLA_DENSITY_G_CM3 = 1.24
+TEST_FAMILIES = ("shake", "drop")  # what `simulate` tests: shaking, dropping
+CHECKS = ("dynamic", "static")  # the engine's tests, the static equilibrium check
 
 
 @dataclass(frozen=True)

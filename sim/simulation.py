@@ -18,11 +18,8 @@ from dissect.core.puzzle import Puzzle
 from . import scenarios
 from .loads import static_report
 from .model import build_form
-from .params import SimParams
+from .params import CHECKS, TEST_FAMILIES, SimParams
 from .verdict import judge, relative_motion
-
-TEST_FAMILIES = ("shake", "drop")
-CHECKS = ("dynamic", "static")  # the engine's tests, the static equilibrium check
 
 
 def _round(x: float, nd: int = 4) -> float:

@@ -12,8 +12,8 @@ DESCRIPTION = (
 )
 
 
-# --engine: the checks that decide
-CHECKS = {"both": ("dynamic", "static"), "dynamic": ("dynamic",), "static": ("static",)}
+# --engine: the checks that decide (dissect.sim.params.CHECKS: dynamic, static)
+ENGINES = ("both", "dynamic", "static")
 
 # The help of the options that set a SimParams field, by field; the default
 # it states ("{default}"), the option's range and its unit are SimParams' own.
@@ -38,7 +38,7 @@ SHOWN_DEFAULTS = ("drop_height_m", "drops")
 
 def configure(p):
     from dissect.core.params import default_of
-    from dissect.sim.params import SimParams
+    from dissect.sim.params import TEST_FAMILIES, SimParams
 
     from . import options as opt
     from .puzzle_input import add_puzzle_input
@@ -51,9 +51,9 @@ def configure(p):
     )
     p.add_argument(
         "--tests",
-        default="shake,drop",
+        default=",".join(TEST_FAMILIES),
         metavar="LIST",
-        type=opt.choice_list(("shake", "drop")),
+        type=opt.choice_list(TEST_FAMILIES),
         help="comma-separated test families: shake (held + on a table, x y z), "
         "drop (onto a blanket and a hard floor)",
     )
@@ -88,7 +88,7 @@ def configure(p):
     )
     p.add_argument(
         "--engine",
-        choices=tuple(CHECKS),
+        choices=ENGINES,
         default="both",
         help="which check decides: the simulated tests (dynamic), the static equilibrium "
         "check of the same loads (static, a second of CPU per form), or both (default: "
@@ -175,6 +175,7 @@ def run(args) -> int:
     from dissect.core.io import check_output_dir, replaced_dir
     from dissect.core.progress import ProgressBar
     from dissect.sim import simulate
+    from dissect.sim.params import CHECKS
 
     from .puzzle_input import load_checked
 
@@ -192,7 +193,7 @@ def run(args) -> int:
         seed=args.seed,
         progress=bar,
         strict=args.strict,
-        checks=CHECKS[args.engine],
+        checks=CHECKS if args.engine == "both" else (args.engine,),
     )
     if out is not None:
         with replaced_dir(out) as tmp:

@@ -28,10 +28,6 @@ from dissect.core.params import UP_AXIS, Spec, default_of, spec_of
 FIELD = object()  # field_option's default: the field's own
 
 
-def _fmt(v) -> str:
-    return f"{v:g}" if isinstance(v, float) else str(v)
-
-
 def ranged(spec: Spec):
     """A finite number (a whole one for an int spec) in the spec's range."""
     whole = spec.kind is int
