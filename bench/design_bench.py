@@ -188,7 +188,7 @@ def fill_hold(rows: list[dict], keep: Path) -> None:
     kept puzzle (keep/PAIR-sSEED/puzzle.json), as `dissect sim` does by default."""
     sys.path.insert(0, str(ROOT))
     from dissect.core.puzzle import load
-    from dissect.sim.params import SimParams
+    from dissect.sim.simparams import SimParams
     from dissect.sim.simulation import hold_report
 
     for r in rows:

@@ -73,7 +73,7 @@ def main(argv=None) -> int:
 
     from dissect.core.puzzle import load
     from dissect.fab import fabricate
-    from dissect.fab.params import FabParams
+    from dissect.fab.fabparams import FabParams
 
     puzzle = load(args.puzzle) if args.puzzle else default_puzzle()
     times = []

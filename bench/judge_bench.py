@@ -57,7 +57,7 @@ def _one(args):
     from dissect.core.statics import Material, StaticCheck
     from dissect.sim import scenarios
     from dissect.sim.model import build_form
-    from dissect.sim.params import SimParams
+    from dissect.sim.simparams import SimParams
     from dissect.sim.simulation import simulate
     from dissect.sim.verdict import relative_motion
 

@@ -19,7 +19,7 @@ import time
 from dissect.core import samples
 from dissect.core.puzzle import load
 from dissect.core.verify import verify
-from dissect.sim.params import SimParams
+from dissect.sim.simparams import SimParams
 from dissect.sim.simulation import simulate
 
 

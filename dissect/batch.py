@@ -54,9 +54,9 @@ RECORD = "job.json"
 def declared() -> dict:
     """TOML key -> (params dataclass, field) of the options that set a build
     parameter: their kind, default and range are the field's
-    (dissect.core.params), so the batch refuses what the build would."""
+    (dissect.core.specs), so the batch refuses what the build would."""
     from dissect.pipeline import BuildParams
-    from dissect.sim.params import SimParams
+    from dissect.sim.simparams import SimParams
     from dissect.solver.design.params import Params
 
     return {
@@ -77,7 +77,7 @@ def declared() -> dict:
 def options() -> dict:
     """Every option of a [[job]] table: (type, default); a default of None is
     required (REQUIRED) or the build's own."""
-    from dissect.core.params import default_of, spec_of
+    from dissect.core.specs import default_of, spec_of
     from dissect.solver.design.params import DEFAULT_METHOD
 
     out = dict(OWN)
@@ -106,7 +106,7 @@ def _typed(key, value, where, kinds):
 
 def _check(job: dict, where: str) -> None:
     """InputError for a value its parameter's declaration refuses."""
-    from dissect.core.params import spec_of
+    from dissect.core.specs import spec_of
 
     for key, (cls, name) in declared().items():
         spec = spec_of(cls, name, missing_ok=True)
@@ -192,7 +192,7 @@ def load_jobs(path) -> list[dict]:
 def _params(job):
     """The BuildParams of a job."""
     from dissect.pipeline import BuildParams
-    from dissect.sim.params import SimParams
+    from dissect.sim.simparams import SimParams
     from dissect.solver.design.params import Params
 
     by = {BuildParams: {}, Params: {}, SimParams: {}}

@@ -20,10 +20,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from dissect.core.errors import DissectError, InputError
-from dissect.core.params import check, like
 from dissect.core.progress import Progress, ProgressBar
-from dissect.fab.params import FabParams
-from dissect.sim.params import SimParams
+from dissect.core.specs import check, like
+from dissect.fab.fabparams import FabParams
+from dissect.sim.simparams import SimParams
 from dissect.solver.design.params import Params, ShapeParams
 
 if TYPE_CHECKING:  # the portfolio loads the designer; BuildParams stays light (the CLI reads it)
@@ -50,7 +50,7 @@ class BuildParams:
     edge, clearance; None: the profile's), whether the manual animates
     the reconfiguration, the design's seed portfolio (design.portfolio: more
     than one job runs seeds in parallel) and the simulator's parameters
-    (dissect.sim.params.SimParams; None: its defaults, with the printer
+    (dissect.sim.simparams.SimParams; None: its defaults, with the printer
     profile's measured `fit_pressure_kpa` when it has one)."""
 
     design: Params

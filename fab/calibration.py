@@ -41,8 +41,8 @@ from dissect.core.progress import Progress
 from . import manifest as fab_manifest
 from . import meshio, orient, plates, profiles, slicer
 from .calibration_text import instructions
+from .fabparams import FabParams, clearance
 from .labels import FILL, MIN_DEPTH_MM, TextCutter, engrave, label_text
-from .params import FabParams, clearance
 from .printjob import (
     _TURN,
     GAP_TOLERANCE_MM,

@@ -9,7 +9,7 @@ from dissect import __version__
 from dissect.core.grid import DIR_NAMES
 from dissect.core.puzzle import Puzzle
 
-from .params import FabSettings
+from .fabparams import FabSettings
 from .plates import SPACING_MM
 
 

@@ -29,6 +29,7 @@ from dissect.core.puzzle import Puzzle, load
 
 from . import exposure, meshio, orient, plates, profiles, slicer
 from . import manifest as fab_manifest
+from .fabparams import FabParams, FabSettings, settle
 from .labels import (
     MIN_DEPTH_MM,
     LabelPlacement,
@@ -36,7 +37,6 @@ from .labels import (
     engrave,
     up_direction,
 )
-from .params import FabParams, FabSettings, settle
 from .solid import SolidMesh, from_manifold, inset_solid, to_manifold
 
 GAP_TOLERANCE_MM = 1e-3  # the clearance check allows 1 micrometre
@@ -137,7 +137,7 @@ def _centred_mesh(mesh: SolidMesh, R) -> SolidMesh:
 def validate(puzzle: Puzzle | str | Path, printer_name: str, out_dir, params: FabParams):
     """Every input check that needs no geometry; returns (puzzle, printer,
     settings, user_ini), settings the FabSettings of this puzzle and printer
-    (fab.params.settle: messages name the parameter, or where a value not
+    (fab.fabparams.settle: messages name the parameter, or where a value not
     given came from, the puzzle's voxel_size_mm or the printer profile's
     clearance)."""
     slicer_config = params.slicer_config

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from dissect.core.errors import InputError
-from dissect.core.params import FIT_PRESSURE_KPA
+from dissect.core.specs import FIT_PRESSURE_KPA
 
 
 def _printers_dir() -> Path:

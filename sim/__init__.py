@@ -2,7 +2,7 @@
 
 Entry point: `simulate(puzzle, params=SimParams(...), ...) -> report`
 (sim.simulation; the report is sim.json, docs/architecture.md "sim output").
-`SimParams` (sim.params) holds every physical and numerical parameter with
+`SimParams` (sim.simparams) holds every physical and numerical parameter with
 its unit and range. Imported on first use (dissect.core.lazy): the package
 itself stays light.
 """
@@ -11,5 +11,5 @@ from dissect.core.lazy import entry_points
 
 __all__ = ["simulate", "SimParams"]
 __getattr__, __dir__ = entry_points(
-    __name__, {"simulate": ".simulation:simulate", "SimParams": ".params:SimParams"}
+    __name__, {"simulate": ".simulation:simulate", "SimParams": ".simparams:SimParams"}
 )

@@ -28,8 +28,8 @@ import numpy as np
 from dissect.core.statics import Load, Material, check
 
 from .model import FormModel
-from .params import SimParams
 from .scenarios import footprint_mm2
+from .simparams import SimParams
 
 G_MM_S2 = 9806.65
 AXES = "xyz"

@@ -1,6 +1,6 @@
 """From a puzzle form to the bodies the simulator builds (plain data, no engine).
 
-`SimParams` (sim.params) holds every physical and numerical parameter. `build_form`
+`SimParams` (sim.simparams) holds every physical and numerical parameter. `build_form`
 turns one form into a `FormModel`: per piece its voxel boxes, exact mass
 properties and convex-hull corners, and the face groups between pieces
 (dissect.core.faces), with the snug fit's friction on the clamped ones.
@@ -18,7 +18,7 @@ from dissect.core.faces import FaceGroups, face_groups, hull_corners
 from dissect.core.puzzle import Puzzle
 
 from .geometry import MassProperties, mass_properties, merge_boxes
-from .params import SimParams
+from .simparams import SimParams
 
 
 @dataclass

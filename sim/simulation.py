@@ -18,7 +18,7 @@ from dissect.core.puzzle import Puzzle
 from . import scenarios
 from .loads import static_report
 from .model import build_form
-from .params import CHECKS, TEST_FAMILIES, SimParams
+from .simparams import CHECKS, TEST_FAMILIES, SimParams
 from .verdict import judge, relative_motion
 
 

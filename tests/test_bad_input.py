@@ -261,7 +261,7 @@ def test_3c_unusable_output_in_every_command(work, tmp_path, monkeypatch, comman
 
 def test_3d_a_5000_character_form_name(work, tmp_path):
     from dissect.fab import fabricate
-    from dissect.fab.params import FabParams
+    from dissect.fab.fabparams import FabParams
     from dissect.manual import write_manual
 
     doc = copy.deepcopy(work["doc"])
@@ -276,7 +276,7 @@ def test_3d_a_5000_character_form_name(work, tmp_path):
 
 
 def test_4a_4b_fab_checks_what_applies_and_says_where_values_came_from(work, tmp_path):
-    from dissect.fab.params import FabParams
+    from dissect.fab.fabparams import FabParams
     from dissect.fab.printjob import validate
 
     where = ("prusa-mk4", tmp_path / "o")

@@ -14,9 +14,9 @@ from dissect.core.grid import DIR_NAMES, DIR_VECTORS
 from dissect.core.puzzle import from_label_grids
 from dissect.fab import orient, plates, profiles
 from dissect.fab.exposure import face_set
+from dissect.fab.fabparams import FabParams
 from dissect.fab.labels import label_text
 from dissect.fab.meshio import read_3mf_objects
-from dissect.fab.params import FabParams
 from dissect.fab.printjob import adjacent_pairs, fabricate
 from dissect.fab.solid import SolidMesh, inset_solid, manifold_of, to_manifold
 

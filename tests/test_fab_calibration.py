@@ -16,8 +16,8 @@ import trimesh
 from dissect.cli import main
 from dissect.core import fitcal
 from dissect.fab import calibration, profiles
+from dissect.fab.fabparams import FabParams
 from dissect.fab.meshio import read_3mf_objects
-from dissect.fab.params import FabParams
 from dissect.fab.solid import MIN_INSET_MM, to_manifold
 
 

@@ -145,7 +145,7 @@ def test_prusaslicer_reads_edge_contacts_as_manifold(tmp_path):
 
     from dissect.core.puzzle import from_label_grids
     from dissect.fab import fabricate
-    from dissect.fab.params import FabParams
+    from dissect.fab.fabparams import FabParams
 
     g = np.zeros((3, 3, 3), int)
     for v in (

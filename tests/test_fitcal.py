@@ -78,7 +78,7 @@ def test_peg_area_is_the_sims_clamped_area():
 
 
 def test_defaults_are_the_sims():
-    from dissect.sim.params import DEFAULT_FRICTION, SimParams
+    from dissect.sim.simparams import DEFAULT_FRICTION, SimParams
 
     assert fitcal.FRICTION == DEFAULT_FRICTION
     assert fitcal.FIT_PRESSURE_KPA == SimParams().fit_pressure_kpa

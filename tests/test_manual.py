@@ -372,7 +372,7 @@ def test_the_cover_says_only_what_was_measured(tmp_path, cups_manual):
     out, res, _ = cups_manual
     text = _text(res["html"])
     assert "holds together by" not in text and "was not checked" in text
-    from dissect.sim.params import SimParams
+    from dissect.sim.simparams import SimParams
     from dissect.sim.simulation import simulate
 
     rep = simulate(samples.nested_cups(), params=SimParams(shake_seconds=0.5, drops=1))

@@ -73,8 +73,8 @@ def test_options_take_defaults_and_ranges_from_simparams():
 
     from dissect.cli import build_parser
     from dissect.cli.cmd_sim import PARAM_HELP
-    from dissect.core.params import default_of, spec_of
-    from dissect.sim.params import SimParams
+    from dissect.core.specs import default_of, spec_of
+    from dissect.sim.simparams import SimParams
 
     sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
     fields = {f.name for f in dataclasses.fields(SimParams)}

@@ -9,8 +9,8 @@ from dissect.core.faces import face_groups
 from dissect.sim.engine import _overlap
 from dissect.sim.geometry import mass_properties, merge_boxes
 from dissect.sim.model import build_form
-from dissect.sim.params import SimParams
 from dissect.sim.scenarios import shake_offset
+from dissect.sim.simparams import SimParams
 from dissect.sim.verdict import judge, relative_motion
 
 

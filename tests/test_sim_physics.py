@@ -13,7 +13,7 @@ from dissect.core.puzzle import from_label_grids
 from dissect.core.verify import verify
 from dissect.sim import scenarios
 from dissect.sim.model import build_form
-from dissect.sim.params import SimParams
+from dissect.sim.simparams import SimParams
 from dissect.sim.simulation import simulate
 from dissect.sim.verdict import relative_motion
 from dissect.sim.world import World

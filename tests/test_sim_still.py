@@ -20,7 +20,7 @@ from dissect.core.puzzle import load
 from dissect.core.statics import Material, StaticCheck
 from dissect.sim import scenarios
 from dissect.sim.model import build_form
-from dissect.sim.params import SimParams
+from dissect.sim.simparams import SimParams
 from dissect.sim.verdict import relative_motion
 from dissect.sim.world import World
 

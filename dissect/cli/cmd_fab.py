@@ -29,7 +29,7 @@ NOT_WITH_CALIBRATION = [
 
 
 def configure(p):
-    from dissect.fab.params import FabParams
+    from dissect.fab.fabparams import FabParams
 
     from . import options as opt
     from .puzzle_input import HELP, add_puzzle_input
@@ -103,7 +103,7 @@ def check_calibration_options(args) -> None:
 
 def fab_params(args):
     """The FabParams the options ask for."""
-    from dissect.fab.params import FabParams
+    from dissect.fab.fabparams import FabParams
 
     from .options import args_for
 

@@ -12,7 +12,7 @@ DESCRIPTION = (
 )
 
 
-# --engine: the checks that decide (dissect.sim.params.CHECKS: dynamic, static)
+# --engine: the checks that decide (dissect.sim.simparams.CHECKS: dynamic, static)
 ENGINES = ("both", "dynamic", "static")
 
 # The help of the options that set a SimParams field, by field; the default
@@ -37,8 +37,8 @@ SHOWN_DEFAULTS = ("drop_height_m", "drops")
 
 
 def configure(p):
-    from dissect.core.params import default_of
-    from dissect.sim.params import TEST_FAMILIES, SimParams
+    from dissect.core.specs import default_of
+    from dissect.sim.simparams import TEST_FAMILIES, SimParams
 
     from . import options as opt
     from .puzzle_input import add_puzzle_input
@@ -110,8 +110,8 @@ def configure(p):
 def _params(args):
     from dissect.core.errors import InputError
     from dissect.core.fitcal import fit_pressure_from_peg_push
-    from dissect.core.params import default_of
-    from dissect.sim.params import SimParams
+    from dissect.core.specs import default_of
+    from dissect.sim.simparams import SimParams
 
     from .options import args_for
 
@@ -175,7 +175,7 @@ def run(args) -> int:
     from dissect.core.io import check_output_dir, replaced_dir
     from dissect.core.progress import ProgressBar
     from dissect.sim import simulate
-    from dissect.sim.params import CHECKS
+    from dissect.sim.simparams import CHECKS
 
     from .puzzle_input import load_checked
 

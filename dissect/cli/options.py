@@ -1,7 +1,7 @@
 """Command-line options, each declared once, from the library's parameter declarations (the CLI layer).
 
 An option that sets a library parameter is made by `field_option` from the
-declaration of that parameter (dissect.core.params: the field of its params
+declaration of that parameter (dissect.core.specs: the field of its params
 dataclass, with its default, kind, range and unit): the option's `dest` is
 the parameter (so a library message naming it names the option), its
 default is the field's, its type checks the range while the command line
@@ -23,7 +23,7 @@ import argparse
 import dataclasses
 import math
 
-from dissect.core.params import UP_AXIS, Spec, default_of, spec_of
+from dissect.core.specs import UP_AXIS, Spec, default_of, spec_of
 
 FIELD = object()  # field_option's default: the field's own
 
@@ -235,7 +235,7 @@ def voxel_size(p, help: str, default=FIELD) -> None:
 
 def clearance(p, help: str) -> None:
     """--clearance MM, fab's `clearance_mm` (None: the printer profile's)."""
-    from dissect.fab.params import FabParams
+    from dissect.fab.fabparams import FabParams
 
     field_option(p, FabParams, "clearance_mm", "--clearance", metavar="MM", help=help)
 

@@ -49,8 +49,8 @@ import numpy as np
 
 from .errors import InputError
 
-FRICTION = 0.25  # the sim's default PLA-on-PLA friction (dissect.sim.params.DEFAULT_FRICTION)
-FIT_PRESSURE_KPA = 30.0  # the sim's default fit pressure (dissect.sim.params.SimParams)
+FRICTION = 0.25  # the sim's default PLA-on-PLA friction (dissect.sim.simparams.DEFAULT_FRICTION)
+FIT_PRESSURE_KPA = 30.0  # the sim's default fit pressure (dissect.sim.simparams.SimParams)
 G_N_PER_GRAM = 9.80665e-3  # the weight of a gram in newtons (standard gravity)
 
 # The calibration peg and its holder (module docstring); lengths in grid voxels.

@@ -7,7 +7,7 @@ Units: lengths in voxels (`_voxels`), times in seconds (`_s`); `_m` marks a
 quantity in units of M, the average piece size in voxels (noticeability
 budgets, piece sizes). Closed choices are `Literal`s checked at construction;
 the run's own parameters and the shape's (`ShapeParams`) declare their
-ranges with dissect.core.params, checked at construction too and read by the
+ranges with dissect.core.specs, checked at construction too and read by the
 command line and the batch. `Params.to_dict()` is the flat `parameters` object of puzzle.json / report.json
 (docs/puzzle-format.md), with the format's key names.
 """
@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from typing import Literal, get_args
 
 from dissect.core.errors import InputError
-from dissect.core.params import SEED, UP_AXIS, VOXEL_SIZE_MM, check, param
+from dissect.core.specs import SEED, UP_AXIS, VOXEL_SIZE_MM, check, param
 
 TransformRule = Literal["pca", "free", "identity"]
 Method = Literal["plan", "paper"]

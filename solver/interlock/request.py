@@ -10,7 +10,7 @@ from dataclasses import KW_ONLY, asdict, dataclass
 from typing import Literal, get_args
 
 from dissect.core.errors import InputError
-from dissect.core.params import check, like, param, spec_of
+from dissect.core.specs import check, like, param, spec_of
 from dissect.solver.design.params import Params
 
 Model = Literal["generalized", "recursive"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from dissect.core.params import FIT_PRESSURE_KPA, check, param
+from dissect.core.specs import FIT_PRESSURE_KPA, check, param
 
 # PLA-on-PLA static friction of FDM prints: 0.12-0.38 depending on how the
 # filament lines of the two faces cross (Santana, Lino Alves, Sabino Netto,
@@ -26,7 +26,7 @@ CHECKS = ("dynamic", "static")  # the engine's tests, the static equilibrium che
 class SimParams:
     """Physical and numerical parameters (units in the names). The ranges of
     those a user sets are declared with them and checked when the parameters
-    are made (dissect.core.params); the command line reads them too."""
+    are made (dissect.core.specs); the command line reads them too."""
 
     # Coulomb coefficient of every contact pair
     friction: float = param(DEFAULT_FRICTION, lo=0, hi=2)

@@ -1,7 +1,7 @@
 """What a print job is asked for (`FabParams`) and what it works with (`FabSettings`).
 
 `FabParams` are the caller's choices, each with its unit and range
-(dissect.core.params, checked when they are made): the voxel edge and the
+(dissect.core.specs, checked when they are made): the voxel edge and the
 clearance (None: the puzzle's voxel size, the printer profile's default
 clearance), the engraved labels and their depth, whether to slice and with
 what PrusaSlicer configuration.
@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from dissect.core.errors import InputError
-from dissect.core.params import VOXEL_SIZE_MM, check, param
+from dissect.core.specs import VOXEL_SIZE_MM, check, param
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Parameters declared once: each checked field's kind, range and unit, as dataclass metadata.
 
-A params dataclass (solver.design.params.Params, dissect.sim.params.SimParams,
-dissect.pipeline.BuildParams, dissect.fab.params.FabParams, ...) declares a
+A params dataclass (solver.design.params.Params, dissect.sim.simparams.SimParams,
+dissect.pipeline.BuildParams, dissect.fab.fabparams.FabParams, ...) declares a
 checked field with `param` and checks itself when it is built:
 
     time_limit_s: float = param(600.0, lo=0, lo_open=True, unit="s")
