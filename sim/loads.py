@@ -16,7 +16,8 @@ from dissect.core.protocol import shake_peak_g as _shake_peak_g
 from dissect.core.protocol import static_loads as _static_loads
 from dissect.core.statics import check
 
-from .model import FormModel, SimParams
+from .model import FormModel
+from .simparams import SimParams
 
 
 def protocol(p: SimParams) -> Protocol:

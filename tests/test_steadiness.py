@@ -54,8 +54,7 @@ def test_postprocess_keeps_what_keep_refuses():
     from dissect.solver.design.params import Params
     from dissect.solver.design.planned import Steadiness, design
     from dissect.solver.design.postprocess import postprocess
-    from dissect.solver.design.search import make_inputs
-    from dissect.solver.design.state import DELETED
+    from dissect.solver.design.state import DELETED, make_inputs
 
     a = np.ones((4, 3, 3), bool)
     b = np.ones((3, 4, 3), bool)

@@ -23,11 +23,12 @@ Units: g, mm, kg, s; +z up.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-import numpy as np
-
-from .statics import Load, Material
+# Light on purpose: SimParams takes its defaults from Protocol, and the command
+# line reads SimParams for its options and help without numpy or scipy (they
+# are imported inside the functions that compute loads).
 
 G_MM_S2 = 9806.65
 SIDES = ("+x", "-x", "+y", "-y", "+z", "-z")
@@ -51,17 +52,22 @@ class Protocol:
     blanket_damping_pa_s_per_m: float = 5.0e3  # while it is being squeezed
     blanket_thickness_mm: float = 25.0
 
-    def material(self, voxel_mm: float) -> Material:
+    def material(self, voxel_mm: float):
+        """The statics' Material (dissect.core.statics) at voxels of `voxel_mm`."""
+        from .statics import Material
+
         return Material(self.friction, self.fit_pressure_kpa, self.density_g_cm3, voxel_mm)
 
 
 def shake_peak_g(p: Protocol) -> float:
     """Peak acceleration of the shake (the fade-in and out only lower it), g."""
-    return (2 * np.pi * p.shake_hz) ** 2 * p.shake_amplitude_mm / G_MM_S2
+    return (2 * math.pi * p.shake_hz) ** 2 * p.shake_amplitude_mm / G_MM_S2
 
 
-def footprint_mm2(labels: np.ndarray, voxel_mm: float) -> float:
+def footprint_mm2(labels, voxel_mm: float) -> float:
     """The mean face area of the form's bounding box: the area a blanket meets."""
+    import numpy as np
+
     occ = np.argwhere(np.asarray(labels) > 0)
     ext = (occ.max(0) - occ.min(0) + 1) * voxel_mm
     return float((ext[0] * ext[1] + ext[1] * ext[2] + ext[0] * ext[2]) / 3)
@@ -76,7 +82,7 @@ def blanket_peak_g(mass_kg: float, footprint: float, p: Protocol) -> float:
     area = footprint * 1e-6
     k = p.blanket_stiffness_pa_per_m * area  # N/m = mN/mm
     c = p.blanket_damping_pa_s_per_m * area  # N s/m = mN s/mm
-    v = np.sqrt(2 * G_MM_S2 * p.drop_height_m * 1000.0)  # mm/s, downwards
+    v = math.sqrt(2 * G_MM_S2 * p.drop_height_m * 1000.0)  # mm/s, downwards
     x, dt, peak = 0.0, 1e-5, 0.0
     while v > 0 and x < p.blanket_thickness_mm:
         f = k * x + c * v  # mN, upwards
@@ -86,14 +92,19 @@ def blanket_peak_g(mass_kg: float, footprint: float, p: Protocol) -> float:
     return peak / G_MM_S2
 
 
-def form_mass_kg(labels: np.ndarray, voxel_mm: float, p: Protocol) -> float:
+def form_mass_kg(labels, voxel_mm: float, p: Protocol) -> float:
+    import numpy as np
+
     return float((np.asarray(labels) > 0).sum() * p.density_g_cm3 * voxel_mm**3 * 1e-6)
 
 
-def static_loads(
-    labels: np.ndarray, voxel_mm: float, p: Protocol, tests=("shake", "drop")
-) -> list[Load]:
-    """The static counterparts of the test families `tests` (module docstring)."""
+def static_loads(labels, voxel_mm: float, p: Protocol, tests=("shake", "drop")) -> list:
+    """The static counterparts (dissect.core.statics.Load) of the test families
+    `tests` (module docstring)."""
+    import numpy as np
+
+    from .statics import Load
+
     loads = []
     if "shake" in tests:
         a = shake_peak_g(p)

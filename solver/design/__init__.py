@@ -13,8 +13,24 @@
   search       5.4 construction tree with backtracking
   endgame      5.4 (our extension) the last pieces as one SAT formula
   postprocess  5.5 adding deleted boundary voxels back
-and the plumbing: state (the construction state), alignments (FFT overlap
+and the plumbing: state (the construction state and the types every designer shares:
+`make_inputs`, `Stats`, `TimeLimit`, `NoSolution`), alignments (FFT overlap
 of two volumes), designer (`design_models`: voxel models -> puzzle), run
-(`run_design`: meshes -> files), portfolio (seeds in parallel, in processes
+(`run_design`, the package's `design`: meshes -> files), portfolio (seeds in parallel, in processes
 or on Ray: `PortfolioParams`, `design_portfolio`).
 """
+
+from dissect.core.lazy import entry_points
+
+# The entry point: `design(mesh_a, mesh_b, params, resolution=, up_a=, up_b=, voxel_size_mm=,
+# out_dir=, ...) -> DesignResult` (run.run_design: meshes -> puzzle.json, report.json, pictures).
+__all__ = ["design", "Params", "ShapeParams", "PortfolioParams"]
+__getattr__, __dir__ = entry_points(
+    __name__,
+    {
+        "design": ".run:run_design",
+        "Params": ".params:Params",
+        "ShapeParams": ".params:ShapeParams",
+        "PortfolioParams": ".portfolio:PortfolioParams",
+    },
+)

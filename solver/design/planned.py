@@ -572,7 +572,7 @@ def design(inp, params, progress=None, voxel_mm: float = 8.0) -> tuple[State, di
 
     from . import steadiness
     from .plan import make_plan
-    from .search import NoSolution, TimeLimit
+    from .state import NoSolution, TimeLimit
 
     pp = params.plan
     steady = None

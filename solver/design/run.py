@@ -9,7 +9,8 @@ import numpy as np
 from dissect.core import steadiness
 from dissect.core.errors import InputError
 from dissect.core.io import write_json_atomic
-from dissect.core.progress import Progress, warn
+from dissect.core.progress import ProgressBar as Progress
+from dissect.core.progress import warn
 from dissect.render.preview import form_image
 from dissect.solver.outputs import write_run
 from dissect.solver.voxelize import form_names, voxelize_pair
@@ -17,8 +18,7 @@ from dissect.solver.voxelize import form_names, voxelize_pair
 from .designer import DesignResult, check_request, design_models
 from .params import Params
 from .portfolio import PortfolioParams
-from .search import Stats
-from .state import DELETED
+from .state import DELETED, Stats
 
 
 def run_design(
