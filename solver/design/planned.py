@@ -561,10 +561,10 @@ def ball_radius(M: float) -> int:
 
 
 def design(inp, params, progress=None, voxel_mm: float = 8.0) -> tuple[State, dict]:
-    """The planned design of `inp` (search.Inputs) under `params` (Params):
+    """The planned design of `inp` (state.Inputs) under `params` (Params):
     up to `params.plan.plans` plans, each with new seeds and a ball one voxel
     wider, until one formula has a model. Returns the state and the report's
-    `plan` section; raises search.TimeLimit / search.NoSolution (no partial).
+    `plan` section; raises state.TimeLimit / state.NoSolution (no partial).
     progress(depth, PlanProgress) follows the phases and the work. voxel_mm:
     the printed voxel edge, which the static check of the improvement steps
     needs (a fit holds a piece by area, against its volume)."""

@@ -9,8 +9,7 @@ import numpy as np
 from dissect.core import steadiness
 from dissect.core.errors import InputError
 from dissect.core.io import write_json_atomic
-from dissect.core.progress import ProgressBar as Progress
-from dissect.core.progress import warn
+from dissect.core.progress import ProgressBar, warn
 from dissect.render.preview import form_image
 from dissect.solver.outputs import write_run
 from dissect.solver.voxelize import form_names, voxelize_pair
@@ -71,7 +70,7 @@ def run_design(
             progress=progress,
         )
         return _finish(res, (a, b), vparams, params, out_dir)
-    bar = Progress("design", total=params.pieces, quiet=quiet)
+    bar = ProgressBar("design", total=params.pieces, quiet=quiet)
 
     def on_progress(depth, stats):
         # the tree reports its statistics, the planned design a note on its phase (PlanProgress)
