@@ -34,8 +34,8 @@ sync-test: $(UV)
 	$(UV) sync --frozen --extra dev --extra cluster
 
 demo: sync
-	$(BIN)/dissect build examples/sofa.obj examples/bottle.obj --up-a y --up-b y --pieces 5 \
-		--resolution 10 --seed 2 --method paper --printer prusa-mk4 --voxel-size 10 -o out/demo
+	$(BIN)/dissect build examples/lblock.stl examples/box.stl --pieces 12 --resolution 10 \
+		--seed 4 --printer prusa-mk4 --voxel-size 8 -o out/demo
 
 # uv.lock must agree with pyproject.toml, and the installed set must be consistent
 check-lock: $(UV)
