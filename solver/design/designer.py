@@ -151,12 +151,16 @@ def design_models(
                 j = steadiness.judge(trial, voxel_size_mm, proto, reference)
                 return j is not None and j.keeps(reference)
 
+    # post-processing shares the run's time limit (judging each voxel it adds
+    # back takes a linear programme or two), with half a minute at the least
+    deadline = time.monotonic() + max(30.0, params.time_limit_s - (time.perf_counter() - t0))
     state, post = postprocess(
         state,
         inp,
         params.post,
         rng,
         size_m=(params.tree.size_min_m, params.tree.size_max_m),
+        deadline=deadline,
         keep=keep,
     )
     timings["postprocess"] = time.perf_counter() - t1
@@ -189,6 +193,8 @@ def design_models(
             "added_back": post.added_back,
             "attempts": post.attempts,
             "passes": post.passes,
+            # cut by the time limit: then what was added back depends on the machine
+            "stopped_by_deadline": time.monotonic() > deadline,
         },
         verify={"valid": check["valid"], "reasons": check["reasons"][:10]},
     )
