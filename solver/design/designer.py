@@ -13,6 +13,7 @@ import numpy as np
 
 from dissect.core.errors import InputError
 from dissect.core.grid import DIR_NAMES
+from dissect.core.progress import SearchProgress
 from dissect.core.protocol import Protocol
 from dissect.core.puzzle import Form, Piece, Placement, Puzzle, Step
 from dissect.core.verify import verify
@@ -90,7 +91,7 @@ def design_models(
     params: Params,
     *,
     voxel_size_mm: float = 8.0,
-    progress=None,
+    progress: SearchProgress | None = None,
     extra_meta: dict | None = None,
 ) -> DesignResult:
     """Design from two voxel models (solver.voxelize.VoxelModel)."""

@@ -32,16 +32,18 @@ deadline is still returned, then marked in the report).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from dissect.core.blocking import DIR_PAIRS
 from dissect.core.grid import DIR_VECTORS, FACE6, ROTATIONS
+from dissect.core.progress import SearchProgress
 from dissect.solver.sat import CHUNK_CONFLICTS, SOLVER, ClauseBuilder
 
 from .plan import SeedPair
-from .state import DELETED, EMPTY, PieceRecord, State, Transform, gather
+from .state import DELETED, EMPTY, Inputs, PieceRecord, State, Transform, gather
 
 NOTICE_STEPS = 4  # N(v) in quarters: a fully noticeable voxel weighs 4
 # The automatic ball radius grows with the piece size M but stops here: a ball of
@@ -372,8 +374,8 @@ def solve(
     rng: np.random.Generator,
     deadline: float,
     stats: SolveStats,
-    progress=None,
-    steady=None,
+    progress: Callable[[int, str], None] | None = None,
+    steady: Steadiness | None = None,
 ) -> State | None:
     """A first model within `first_conflicts`, then up to `lns_steps` improvement
     steps, stopping after `patience` steps without a gain (see the module
@@ -560,7 +562,9 @@ def ball_radius(M: float) -> int:
     return min(int(np.ceil(1.5 * M ** (1 / 3))) + 1, BALL_RADIUS_MAX)
 
 
-def design(inp, params, progress=None, voxel_mm: float = 8.0) -> tuple[State, dict]:
+def design(
+    inp: Inputs, params, progress: SearchProgress | None = None, voxel_mm: float = 8.0
+) -> tuple[State, dict]:
     """The planned design of `inp` (state.Inputs) under `params` (Params):
     up to `params.plan.plans` plans, each with new seeds and a ball one voxel
     wider, until one formula has a model. Returns the state and the report's

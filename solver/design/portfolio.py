@@ -40,10 +40,11 @@ import time
 from dataclasses import dataclass
 from typing import Literal, get_args
 
-from dissect.core.errors import InputError
+from dissect.core.progress import Progress
+from dissect.core.specs import check, param
 
 from .designer import DesignResult
-from .params import Params, _check_choice
+from .params import Params
 from .planned import CONFLICTS_PER_STEP, PlanProgress, work_steps
 from .state import Stats
 
@@ -55,16 +56,15 @@ RULES = get_args(Rule)
 class PortfolioParams:
     """How many seeds run at once, where, and which answer counts (see the module doc)."""
 
-    jobs: int = 1  # seeds params.seed .. params.seed + jobs - 1; 0: one per usable core
-    # (or per CPU of the cluster)
-    rule: Rule = "first"
+    # seeds params.seed .. params.seed + jobs - 1; 0: one per usable core (or per
+    # CPU of the cluster)
+    jobs: int = param(1, lo=0, kind=int)
+    rule: Rule = param("first", choices=get_args(Rule))
     cluster: str | None = None  # a Ray address ("HOST:PORT" of its head, or "auto");
     # None: local processes
 
     def __post_init__(self):
-        _check_choice("rule", self.rule, Rule)
-        if isinstance(self.jobs, bool) or not isinstance(self.jobs, int) or self.jobs < 0:
-            raise InputError(f"`jobs` {self.jobs!r}: a number of seeds, or 0 for one per core")
+        check(self)
 
     @property
     def many(self) -> bool:
@@ -166,7 +166,7 @@ def design_portfolio(
     voxel_size_mm: float = 8.0,
     extra_meta: dict | None = None,
     quiet: bool = False,
-    progress=None,
+    progress: Progress | None = None,
     on_event=None,
 ) -> DesignResult:
     """Design from voxel models a, b with seeds params.seed .. params.seed +

@@ -9,7 +9,7 @@ import numpy as np
 from dissect.core import steadiness
 from dissect.core.errors import InputError
 from dissect.core.io import write_json_atomic
-from dissect.core.progress import ProgressBar, warn
+from dissect.core.progress import Progress, ProgressBar, warn
 from dissect.render.preview import form_image
 from dissect.solver.outputs import write_run
 from dissect.solver.voxelize import form_names, voxelize_pair
@@ -31,7 +31,7 @@ def run_design(
     voxel_size_mm: float,
     out_dir,
     quiet: bool = False,
-    progress=None,
+    progress: Progress | None = None,
     portfolio: PortfolioParams | None = None,
     voxelized=None,
 ) -> DesignResult:
