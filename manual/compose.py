@@ -149,6 +149,7 @@ def _cover(
                 cover_aspect,
                 f"{form_label(puzzle, k).capitalize()}: {' × '.join(map(str, dims))} voxels, "
                 f"{' × '.join(_mm(d * vs) for d in dims)} mm",
+                view=cover_view(k),
             )
         )
     sizes = [p.size for p in puzzle.pieces]
@@ -298,7 +299,13 @@ def _parts_pages(puzzle, part_images: dict, part_aspect: float, fab: FabInfo | N
 
 
 def step_anchor(si: int, move) -> str:
+    """The step page's anchor, also the name of its 3D view (dissect.manual.model3d)."""
     return f"s{si + 1}-{move.number}"
+
+
+def cover_view(k: int) -> str:
+    """The name of form k's exploded 3D view on the cover."""
+    return f"form-{k + 1}"
 
 
 def _step_page(puzzle, si: int, sec, move, shot: dict, sections) -> Page:
@@ -337,7 +344,12 @@ def _step_page(puzzle, si: int, sec, move, shot: dict, sections) -> Page:
         facts.append(("Still in the form", _ids(move.present)))
     facts.append(("Axes", "+z is up; the x / y / z cross in the picture's corner shows the others"))
     blocks = [
-        Figure(shot["src"], f"step {move.number}: piece {pid}", shot["aspect"]),
+        Figure(
+            shot["src"],
+            f"step {move.number}: piece {pid}",
+            shot["aspect"],
+            view=step_anchor(si, move),
+        ),
         Para(text, "lead", swatch=rgb),
         Facts(facts),
     ]

@@ -35,6 +35,7 @@ class Figure:
     alt: str
     aspect: float
     caption: str = ""
+    view: str | None = None  # the HTML's 3D view that enhances this picture (Document.viewer)
 
 
 @dataclass
@@ -87,7 +88,20 @@ class Page:
 
 
 @dataclass
+class Viewer:
+    """The HTML's interactive 3D view: `scripts` (paths relative to the output
+    directory, loaded in order) read `data` (dissect.manual.model3d.scene_data)
+    and turn each Figure whose `view` names one of its views into a live
+    view; the picture stays in the page for print and where WebGL is missing.
+    The PDF leaves it out."""
+
+    data: dict
+    scripts: list[str]
+
+
+@dataclass
 class Document:
     title: str
     pages: list[Page]
     lang: str = "en"
+    viewer: Viewer | None = None

@@ -1,17 +1,34 @@
 """Document -> one self-contained HTML file.
 
 Nothing is loaded from the network: the style sheet is inline, there are no
-scripts or web fonts, and every image is a file under the output directory
-referenced by a relative path. Printing the page gives one sheet per manual
-page (CSS page breaks).
+web fonts, and every image and script is a file under the output directory
+referenced by a relative path. With a Document.viewer the 3D view's data is
+inline (a JSON script element) and its scripts (classic scripts, which
+browsers load from file://, unlike modules) follow the pages; each figure it
+enhances carries `data-view`. The pictures stay: where scripts or WebGL are
+missing the page is the picture manual it was. Printing the page gives one
+sheet per manual page (CSS page breaks) with the pictures, not the views.
 """
 
 from __future__ import annotations
 
+import json
 from html import escape
 from pathlib import Path
 
-from .document import Animation, Contents, Document, Facts, Figure, Figures, Grid, Page, Para, Table
+from .document import (
+    Animation,
+    Contents,
+    Document,
+    Facts,
+    Figure,
+    Figures,
+    Grid,
+    Page,
+    Para,
+    Table,
+    Viewer,
+)
 
 CSS = """
 :root { --ink: #232323; --grey: #6e6e6e; --rule: #d7d7d7; }
@@ -39,7 +56,18 @@ th { background: #ececec; }
 dl.facts { display: grid; grid-template-columns: 12em 1fr; gap: 2px 12px; margin: 8px 0 14px; }
 dl.facts dt { color: var(--grey); font-weight: bold; } dl.facts dd { margin: 0; }
 nav ol { padding-left: 1.4em; } nav a { color: inherit; }
-@media print { body { background: #fff; } section.page { border: 0; margin: 0; } }
+figure.live > img { display: none; }
+figure.live > canvas { display: block; width: 100%; background: #fff; cursor: grab;
+                       touch-action: none; outline: none; }
+figure.live > canvas:focus-visible { box-shadow: 0 0 0 2px #4a78c2; }
+figure.live.picture > img { display: inline; } figure.live.picture > canvas { display: none; }
+.viewbar { display: flex; flex-wrap: wrap; gap: 6px 10px; align-items: center; justify-content: center;
+           margin: 4px 0 2px; font-size: .85em; color: var(--grey); }
+.viewbar button { font: inherit; color: var(--ink); background: #f4f4f4; border: 1px solid #c8c8c8;
+                  border-radius: 3px; padding: 1px 8px; cursor: pointer; }
+.viewbar label { display: inline-flex; align-items: center; gap: 4px; }
+@media print { body { background: #fff; } section.page { border: 0; margin: 0; }
+               figure.live > img { display: inline; } figure.live > canvas, .viewbar { display: none; } }
 """
 
 
@@ -49,6 +77,11 @@ def _rgb(c) -> str:
 
 def _img(src: str, alt: str) -> str:
     return f'<img src="{escape(src)}" alt="{escape(alt)}">'
+
+
+def _fig(f: Figure, caption: str) -> str:
+    view = f' data-view="{escape(f.view)}"' if f.view else ""
+    return f"<figure{view}>{_img(f.src, f.alt)}{caption}</figure>"
 
 
 def _block(b, page_numbers: dict) -> str:
@@ -65,17 +98,13 @@ def _block(b, page_numbers: dict) -> str:
         )
         return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
     if isinstance(b, Figure):
-        cap = f"<figcaption>{escape(b.caption)}</figcaption>" if b.caption else ""
-        return f"<figure>{_img(b.src, b.alt)}{cap}</figure>"
+        return _fig(b, f"<figcaption>{escape(b.caption)}</figcaption>" if b.caption else "")
     if isinstance(b, Animation):
         cap = f"<figcaption>{escape(b.caption)}</figcaption>" if b.caption else ""
         return f'<figure class="animation">{_img(b.src, b.alt)}{cap}</figure>'
     if isinstance(b, Figures):
         cols = max(1, min(b.columns, len(b.items)))
-        figs = "".join(
-            f"<figure>{_img(f.src, f.alt)}<figcaption>{escape(f.caption)}</figcaption></figure>"
-            for f in b.items
-        )
+        figs = "".join(_fig(f, f"<figcaption>{escape(f.caption)}</figcaption>") for f in b.items)
         return f'<div class="figs" style="grid-template-columns: repeat({cols}, 1fr)">{figs}</div>'
     if isinstance(b, Grid):
         cells = "".join(
@@ -105,15 +134,31 @@ def _page(page: Page, page_numbers: dict) -> str:
     )
 
 
+def _viewer(v: Viewer | None) -> str:
+    """The 3D view's data and scripts, after the pages. In the JSON, `<`, `>`
+    and `&` are written as \\u escapes, so no text in it (a form's name) can end
+    the script element."""
+    if v is None:
+        return ""
+    data = (
+        json.dumps(v.data, separators=(",", ":"), allow_nan=False)
+        .replace("<", "\\u003c")
+        .replace(">", "\\u003e")
+        .replace("&", "\\u0026")
+    )
+    scripts = "".join(f'<script src="{escape(s)}"></script>\n' for s in v.scripts)
+    return f'<script type="application/json" id="dissect-scene">{data}</script>\n{scripts}'
+
+
 def write_html(doc: Document, out_dir: Path, name: str = "manual.html") -> Path:
-    """Write `out_dir/name`; image paths in the document are relative to out_dir."""
+    """Write `out_dir/name`; image and script paths in the document are relative to out_dir."""
     numbers = {p.anchor: i + 1 for i, p in enumerate(doc.pages)}
     pages = "\n".join(_page(p, numbers) for p in doc.pages)
     text = (
         f'<!DOCTYPE html>\n<html lang="{escape(doc.lang)}">\n<head>\n<meta charset="utf-8">\n'
         f'<meta name="viewport" content="width=device-width, initial-scale=1">\n'
         f"<title>{escape(doc.title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n<main>\n"
-        f"{pages}\n</main>\n</body>\n</html>\n"
+        f"{pages}\n</main>\n{_viewer(doc.viewer)}</body>\n</html>\n"
     )
     path = Path(out_dir) / name
     path.write_text(text, encoding="utf-8")

@@ -1,5 +1,6 @@
 """write_manual: puzzle (+ fab manifest, + sim report) -> DIR/manual.pdf,
-DIR/manual.html, DIR/images/*.png, DIR/manual.json [, DIR/reconfigure.gif].
+DIR/manual.html, DIR/images/*.png, DIR/viewer/ (the HTML's 3D view: three.js
+and viewer.js), DIR/manual.json [, DIR/reconfigure.gif].
 
 The whole folder is built beside DIR and swapped in for it only when the
 manual is complete (dissect.core.io.replaced_dir), so a failure leaves DIR
@@ -22,8 +23,11 @@ from dissect.core.progress import Progress
 from dissect.core.puzzle import Puzzle, load
 
 from . import compose as C
+from .assets import THREE_VERSION, copy_viewer
+from .document import Viewer
 from .html import write_html
 from .inputs import read_fab, read_sim
+from .model3d import scene_data
 from .pdf import missing_glyphs, write_pdf
 from .scene import common_scale, render_form, render_piece, shoot_move, view_name
 from .sequence import plan
@@ -69,9 +73,9 @@ def write_manual(
     title: the cover's and footers' (default: the puzzle's meta title or name,
     else its form names). image_width: step pictures are image_width x 0.76
     image_width pixels (300..4000).
-    Returns {"pdf", "html", "gif", "index", "images", "pages", "steps",
-    "valid", "warnings", "dir"}: the written paths, the page count and per-step
-    details."""
+    Returns {"pdf", "html", "gif", "viewer", "index", "images", "pages", "steps",
+    "valid", "warnings", "dir"}: the written paths (viewer: the 3D view's
+    scripts), the page count and per-step details."""
     from dissect.core.verify import verify
 
     inputs = [sim_report if not isinstance(sim_report, dict) else None, fab_dir]
@@ -97,7 +101,7 @@ def write_manual(
     report = verify(puzzle)
 
     n_steps = sum(len(s.moves) for s in sections)
-    total = len(puzzle.forms) + len(puzzle.pieces) + n_steps + 3 + (1 if gif else 0)
+    total = len(puzzle.forms) + len(puzzle.pieces) + n_steps + 4 + (1 if gif else 0)
     done = [0]
 
     def tick(note: str):
@@ -137,15 +141,18 @@ def write_manual(
             )
             tick(f"piece {p.id}")
 
-        shots, steps_index = [], []
+        shots, steps_index, anchors, cameras = [], [], [], []
         page = 1 + math.ceil(len(puzzle.pieces) / C.PARTS_PER_PAGE)
         prev = None
         for si, sec in enumerate(sections):
             labels = puzzle.forms[sec.form].labels
             row, recs = [], []
+            anchors.append([C.step_anchor(si, m) for m in sec.moves])
+            cameras.append([])
             for m, b in zip(sec.moves, blocked[si]):
                 shot = shoot_move(labels, m, step_size, previous=prev)
                 prev = shot.camera
+                cameras[-1].append(shot.camera)
                 page += 1
                 src = save(shot.image, f"step-{si + 1:02d}-{m.number:02d}.png")
                 row.append(
@@ -160,6 +167,7 @@ def write_manual(
                     {
                         "page": page,
                         "image": src,
+                        "view_3d": anchors[-1][len(recs)],
                         "kind": m.kind,
                         "piece": m.piece,
                         "removal": m.removal,
@@ -226,6 +234,18 @@ def write_manual(
             sim,
             warnings,
         )
+        scripts = copy_viewer(tmp)
+        doc.viewer = Viewer(
+            scene_data(
+                puzzle,
+                sections,
+                anchors,
+                cameras,
+                {"step": step_size[1] / step_size[0], "cover": COVER_ASPECT},
+            ),
+            scripts,
+        )
+        tick("3D view")
         missing = missing_glyphs(doc)
         if missing:
             warnings.append(
@@ -243,6 +263,7 @@ def write_manual(
             "pdf": "manual.pdf",
             "html": "manual.html",
             "gif": gif_name,
+            "viewer": {"scripts": scripts, "three_js": THREE_VERSION},
             "valid": report["valid"],
             "inputs": {
                 "fab": None if fab is None else fab.path,
@@ -265,6 +286,7 @@ def write_manual(
         "pdf": full("manual.pdf"),
         "html": full("manual.html"),
         "gif": full(gif_name),
+        "viewer": [full(s) for s in scripts],
         "index": full("manual.json"),
         "images": [full(f"images/{n}") for n in written],
         "pages": pages,

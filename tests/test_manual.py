@@ -170,8 +170,14 @@ def test_html_references_only_files_inside_dir(cups_manual):
         target = (out / ref).resolve()
         assert target.is_relative_to(root) and target.is_file(), ref
         images += 1
-    assert images == 2 + 3 + len(res["steps"])  # covers, parts, steps
-    assert "http://" not in text and "https://" not in text and "<script" not in text
+    # covers, parts, steps and the 3D view's three scripts (three.js, OrbitControls, viewer.js)
+    assert images == 2 + 3 + len(res["steps"]) + 3
+    assert "http://" not in text and "https://" not in text
+    scripts = re.findall(r"<script([^>]*)>", text)
+    assert scripts[0] == ' type="application/json" id="dissect-scene"'
+    assert scripts[1:] == [
+        f' src="viewer/{n}"' for n in ("three.min.js", "OrbitControls.js", "viewer.js")
+    ]
 
 
 def test_same_input_same_bytes(cups_manual, tmp_path):
