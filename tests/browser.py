@@ -78,11 +78,11 @@ _TAIL = """<script>(function () {
 
 
 def chromium() -> str | None:
-    """The Chromium binary: $DISSECT_CHROMIUM, else the first of chromium,
+    """The Chromium binary: $DISSECT_CHROMIUM (a name on PATH or a path), else the first of chromium,
     chromium-browser, google-chrome on PATH."""
     env = os.environ.get("DISSECT_CHROMIUM")
     if env:
-        return env
+        return shutil.which(env)
     for name in ("chromium", "chromium-browser", "google-chrome"):
         found = shutil.which(name)
         if found:
@@ -170,8 +170,12 @@ def errors(attrs: dict) -> list[str]:
     return json.loads(attrs.get("data-probe-errors", '["the probe did not run"]'))
 
 
-# the README's picture: the cover's two exploded forms above one step page
-README_CSS = "section.page:not(:first-child):not(#s1-6) { display: none }"
+# the README's picture (docs/images/manual-3d.png): the cover's title and its two forms, 70 %
+# exploded, above step 6 of building form 1 (the moving piece slid out, its arrow)
+README_CSS = (
+    "section.page:not(#cover):not(#s1-6) { display: none }"
+    " section.cover > :not(h1):not(.figs) { display: none }"
+)
 README_SCRIPT = (
     'document.querySelectorAll(".viewbar input[type=range]").forEach(function (s) {'
     ' s.value = "70"; s.dispatchEvent(new Event("input")); });'
@@ -182,7 +186,7 @@ def main(argv: list[str]) -> int:
     manual_dir, png = Path(argv[0]), Path(argv[1])
     page = probe_copy(manual_dir, README_CSS, README_SCRIPT)
     try:
-        res = run(page, WEBGL, screenshot=png, size=(1000, 2500))
+        res = run(page, WEBGL, screenshot=png, size=(1000, 1620))
     finally:
         page.unlink()
     print(res["attrs"].get("data-viewer"), errors(res["attrs"]), res["attrs"].get("data-probe-ink"))

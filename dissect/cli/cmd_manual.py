@@ -5,7 +5,9 @@ HELP = "write the assembly manual (PDF + self-contained HTML) for every form of 
 DESCRIPTION = (
     "Write DIR/manual.pdf and DIR/manual.html (pictures in DIR/images/, nothing loaded from the network): "
     "a cover with the assembled forms, the parts list, one page per step for building form 1, taking it "
-    "apart and building the other forms, and a check page. DIR/manual.json indexes the pages and steps. "
+    "apart and building the other forms, and a check page. In the HTML each step and form is also a 3D "
+    "view to turn and zoom (three.js in DIR/viewer/; the pictures stay where WebGL is missing). "
+    "DIR/manual.json indexes the pages and steps. "
     "Exit 0 when written, 2 on bad input, including a puzzle the checker rejects (with --no-verify the "
     "manual is written anyway and its check page says why)."
 )

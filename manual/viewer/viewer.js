@@ -161,6 +161,24 @@
     scene.add(fill);
   }
 
+  // the way the piece travels: a dark shaft and cone (solid, as lines are one pixel wide in
+  // WebGL), drawn over the pieces so the part inside the form shows too
+  function arrowObject(from, dir, len) {
+    var mat = new THREE.MeshBasicMaterial({ color: 0x111111, depthTest: false, transparent: true, opacity: 0.8 });
+    var head = Math.min(1.4, len * 0.3), group = new THREE.Group();
+    var shaft = new THREE.Mesh(new THREE.CylinderGeometry(0.09, 0.09, len - head, 12), mat);
+    shaft.position.y = (len - head) / 2;
+    var cone = new THREE.Mesh(new THREE.ConeGeometry(head * 0.38, head, 20), mat);
+    cone.position.y = len - head / 2;
+    group.add(shaft, cone);
+    group.position.copy(from);
+    group.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), dir); // the cylinder's axis is +y
+    group.traverse(function (o) {
+      o.renderOrder = 10;
+    });
+    return group;
+  }
+
   // ------------------------------------------------------------ views
   function vec(a) {
     return new THREE.Vector3(a[0], a[1], a[2]);
@@ -253,15 +271,7 @@
         var start = spec.kind === "insert" ? g.centre.clone().add(view.path) : g.centre.clone();
         var len = view.path.length();
         var dir = view.path.clone().normalize().multiplyScalar(spec.kind === "insert" ? -1 : 1);
-        var arrow = new THREE.ArrowHelper(dir, start, len, 0x000000, Math.min(1.2, len * 0.3), Math.min(0.8, len * 0.2));
-        arrow.traverse(function (o) {
-          if (o.material) {
-            o.material.depthTest = false;
-            o.material.transparent = true;
-            o.material.opacity = 0.75;
-          }
-          o.renderOrder = 10;
-        });
+        var arrow = arrowObject(start, dir, len);
         view.scene.add(arrow);
       } else {
         view.playing = false;
