@@ -58,7 +58,7 @@ dl.facts dt { color: var(--grey); font-weight: bold; } dl.facts dd { margin: 0; 
 nav ol { padding-left: 1.4em; } nav a { color: inherit; }
 figure.live > img { display: none; }
 figure.live > canvas { display: block; width: 100%; background: #fff; cursor: grab;
-                       touch-action: none; outline: none; }
+                       touch-action: pan-y; outline: none; }
 figure.live > canvas:focus-visible { box-shadow: 0 0 0 2px #4a78c2; }
 figure.live.picture > img { display: inline; } figure.live.picture > canvas { display: none; }
 .viewbar { display: flex; flex-wrap: wrap; gap: 6px 10px; align-items: center; justify-content: center;

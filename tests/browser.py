@@ -39,6 +39,17 @@ _HEAD = """<script>(function () {
   var errs = [], root = document.documentElement;
   function note(m) { errs.push(String(m)); root.setAttribute("data-probe-errors", JSON.stringify(errs)); }
   root.setAttribute("data-probe-errors", "[]");
+  // a canvas's pixels, read through a copy (reading the view's own canvas again and again
+  // makes Chromium advise willReadFrequently on the console)
+  var scratch = document.createElement("canvas");
+  window.probePixels = function (c) {
+    scratch.width = c.width;
+    scratch.height = c.height;
+    var x = scratch.getContext("2d", { willReadFrequently: true });
+    x.clearRect(0, 0, c.width, c.height);
+    x.drawImage(c, 0, 0);
+    return x.getImageData(0, 0, c.width, c.height).data;
+  };
   addEventListener("error", function (e) {
     var t = e.target;
     note(t && t !== window && (t.src || t.href) ? "failed to load " + (t.src || t.href) : e.message);
@@ -54,7 +65,7 @@ _HEAD = """<script>(function () {
 _TAIL = """<script>(function () {
   var root = document.documentElement, n = 0;
   function ink(c) {
-    var d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data, k = 0;
+    var d = window.probePixels(c), k = 0;
     // drawn and not white (a canvas never drawn is transparent black)
     for (var i = 0; i < d.length; i += 4) if (d[i + 3] > 200 && (d[i] < 235 || d[i + 1] < 235 || d[i + 2] < 235)) k++;
     return k / (c.width * c.height);

@@ -3,7 +3,8 @@
 file:// with every host name unresolvable, and the page must come up with
 no console message and no failed load, every form and step a live view,
 and the views on screen drawn (non-white pixels in the canvas and in a
-screenshot with the pictures hidden). Without WebGL, or without three.js,
+screenshot with the pictures hidden); a drag (mouse or finger) turns a
+view, the wheel zooms it after a click. Without WebGL, or without three.js,
 the page keeps its pictures.
 
 Skips when no Chromium is installed, except where DISSECT_REQUIRE_CHROMIUM
@@ -97,3 +98,56 @@ def test_without_three_js_the_pictures_stay_and_the_probe_sees_it(cups, tmp_path
     assert errs[0].startswith("failed to load") and errs[0].endswith("/viewer/three.min.js")
     assert errs[1:] == ["Script error."], errs
     assert "<canvas" not in res["dom"]
+
+
+# after load: pause the first form's view, then read a checksum of its canvas after each of:
+# nothing, a wheel turn before any click (the page's: the view must not zoom), a mouse drag,
+# a one-finger (touch) drag sideways, a wheel turn after the click. Pointer capture is stubbed:
+# a synthetic pointer is not one the browser can capture.
+_TURN = """
+var f = document.querySelector('figure[data-view="form-1"]'), c = f.querySelector("canvas");
+var r = c.getBoundingClientRect(), sigs = [], root = document.documentElement;
+c.setPointerCapture = c.releasePointerCapture = function () {};
+function sig() {
+  var d = window.probePixels(c), s = 0;
+  for (var i = 0; i < d.length; i += 4) s = (s * 31 + d[i] + 7 * d[i + 1] + 13 * d[i + 2]) % 1000000007;
+  sigs.push(s);
+  root.setAttribute("data-probe-turn", JSON.stringify(sigs));
+}
+function drag(kind, x0, x1) {
+  function ev(t, x) {
+    c.dispatchEvent(new PointerEvent(t, { pointerId: kind === "touch" ? 7 : 1, pointerType: kind,
+      isPrimary: true, button: 0, buttons: t === "pointerup" ? 0 : 1, bubbles: true,
+      clientX: r.left + x, clientY: r.top + r.height / 2 }));
+  }
+  ev("pointerdown", x0);
+  for (var k = 1; k <= 4; k++) ev("pointermove", x0 + (k * (x1 - x0)) / 4);
+  ev("pointerup", x1);
+}
+function wheel() {
+  c.dispatchEvent(new WheelEvent("wheel", { deltaY: -400, bubbles: true, cancelable: true,
+    clientX: r.left + r.width / 2, clientY: r.top + r.height / 2 }));
+}
+var acts = [function () {}, wheel, function () { drag("mouse", 60, 160); },
+            function () { drag("touch", 200, 120); }, wheel];
+f.querySelector(".viewbar button").click();  // Pause
+var i = 0;
+(function next() {
+  if (i > 0) sig();
+  if (i === acts.length) return;
+  acts[i++]();
+  setTimeout(next, 300);
+})();
+"""
+
+
+def test_drag_turns_and_wheel_zooms_after_a_click(cups):
+    out, _ = cups
+    res = B.run(B.probe_copy(out, "", _TURN), B.WEBGL)
+    _clean(res)
+    assert res["attrs"]["data-viewer"] == "ready"
+    still, wheel_before_click, mouse, touch, wheel_after = json.loads(
+        res["attrs"]["data-probe-turn"]
+    )
+    assert wheel_before_click == still  # the wheel scrolls the page until one clicks the view
+    assert mouse != still and touch != mouse and wheel_after != touch

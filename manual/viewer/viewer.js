@@ -3,10 +3,11 @@
  * Reads the JSON of <script id="dissect-scene"> (dissect.manual.model3d:
  * every form's pieces as voxel boxes, each step's moving piece and path,
  * voxel units, +z up) and turns each <figure data-view="..."> into a live
- * view: drag (or one finger) turns it, the wheel (after a click into the
- * view) or two fingers zoom, right-drag pans. A step's view shows the pieces
- * in place muted, the moving piece in its colour, sliding along its path
- * again and again, with an arrow for the way it travels; a cover view
+ * view: drag (or one finger sideways) turns it, the wheel (after a click into
+ * the view) or two fingers zoom, right-drag pans; a vertical swipe scrolls
+ * the page. A step's view shows the pieces in place muted, the moving piece
+ * in its colour, sliding along its path again and again, with an arrow for
+ * the way it travels; a cover view
  * explodes its form, the pieces moving apart from its centre and back, with
  * a slider. The picture stays in the figure: it is what prints, what
  * "Picture" shows, and all there is where WebGL or three.js is missing.
@@ -291,6 +292,9 @@
     view.wideBox = wide;
     view.target = (wide || box).getCenter(new THREE.Vector3());
     view.controls = new THREE.OrbitControls(view.camera, canvas);
+    // a vertical swipe scrolls the page (a manual is one view per step, full width on a phone);
+    // a sideways one turns the view, two fingers zoom
+    canvas.style.touchAction = "pan-y";
     view.controls.enableDamping = false;
     view.controls.enableZoom = false; // until a click into the view: the wheel scrolls the page
     view.controls.addEventListener("change", function () {
