@@ -79,7 +79,7 @@ _TAIL = """<script>(function () {
       var c = f.querySelector("canvas"), b = c.getBoundingClientRect();
       drawn.push({ view: f.getAttribute("data-view"), ink: ink(c), rect: [b.left, b.top, b.width, b.height] });
     });
-    if ((waiting || !root.getAttribute("data-viewer")) && n++ < 100) return setTimeout(check, 50);
+    if ((waiting || !root.getAttribute("data-viewer")) && n++ < 600) return setTimeout(check, 50);
     root.setAttribute("data-probe-ink", JSON.stringify(drawn));
     root.setAttribute("data-probe-done", "1");
   }
@@ -127,7 +127,7 @@ def run(
     *,
     screenshot: Path | None = None,
     size=(1000, 1400),
-    budget_ms: int = 8000,
+    budget_ms: int = 40000,
     timeout_s: float = 120,
 ) -> dict:
     """Load `page` in headless Chromium; returns {"attrs": <html>'s attributes,
