@@ -36,30 +36,12 @@ from scipy import ndimage
 
 from dissect.core.errors import InputError
 from dissect.core.grid import FACE6, boundary
+from dissect.solver.upaxis import UpChoice, check_up, resolve_up, up_rotation
 
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
 SAMPLES_PER_AXIS = 4
 MIN_RES, MAX_RES = 4, 64
 MAX_AMBIGUOUS = 0.10  # share of inside centres with 0.25 < |w| < 0.75 we tolerate
-
-UP_AXES = {
-    # name: rotation taking that mesh axis to +z (proper rotations)
-    "z": np.eye(3),
-    "-z": np.array([[1, 0, 0], [0, -1, 0], [0, 0, -1]]),
-    "y": np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]]),
-    "-y": np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]]),
-    "x": np.array([[0, 0, -1], [0, 1, 0], [1, 0, 0]]),
-    "-x": np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]]),
-}
-UP_AXES.update({"+" + k: v for k, v in list(UP_AXES.items()) if not k.startswith("-")})
-
-
-def up_rotation(axis: str, param: str = "up") -> np.ndarray:
-    """The rotation taking mesh axis `axis` to +z; InputError naming `param` otherwise."""
-    key = str(axis).strip().lower()
-    if key not in UP_AXES:
-        raise InputError(f"`{param}` {axis!r} is not an axis; use one of x, y, z, -x, -y, -z")
-    return UP_AXES[key].astype(float)
 
 
 @dataclass
@@ -73,6 +55,7 @@ class MeshInfo:
     # loading normalises the mesh: loaded = rotation @ (file coordinates - centre) / unit
     centre: np.ndarray = field(default_factory=lambda: np.zeros(3))
     unit: float = 1.0
+    up: UpChoice | None = None  # the mesh axis that became +z (solver.upaxis)
 
 
 @dataclass
@@ -101,7 +84,7 @@ class VoxelModel:
             "pitch": float(self.pitch),
             "transform": np.round(self.transform, 9).tolist(),
             "rule": "voxel centre inside (generalized winding number > 0.5)",
-        }
+        } | (self.mesh.up.source() if self.mesh and self.mesh.up else {})
 
 
 # ------------------------------------------------------------------ loading
@@ -126,9 +109,10 @@ def _normalisation(path, points: np.ndarray) -> tuple[np.ndarray, float]:
 
 def load_mesh(path, up: str = "z", *, up_param: str = "up"):
     """Load a mesh file with trimesh (scenes are merged), normalise it (see
-    `_normalisation`), repair what trimesh can and rotate so that `up`
-    becomes +z (errors name it `up_param`). Returns (Trimesh, MeshInfo);
-    MeshInfo.centre and .unit take the result back to file coordinates."""
+    `_normalisation`), repair what trimesh can and rotate so that `up` (an
+    axis, or "auto": solver.upaxis.resolve_up) becomes +z (errors name it
+    `up_param`). Returns (Trimesh, MeshInfo); MeshInfo.centre and .unit take
+    the result back to file coordinates, MeshInfo.up is the axis used."""
     import trimesh
 
     if not str(path).strip():
@@ -145,7 +129,7 @@ def load_mesh(path, up: str = "z", *, up_param: str = "up"):
             f"{path}: unsupported mesh format {path.suffix!r}; use one of "
             + ", ".join(s[1:].upper() for s in MESH_SUFFIXES)
         )
-    rot = up_rotation(up, up_param)
+    check_up(up, up_param)
     kind = path.suffix[1:].upper()
     if kind in ("OBJ", "OFF"):  # text-only formats: binary data is not one, whatever
         # trimesh makes of it (with charset_normalizer installed it decodes anything)
@@ -210,7 +194,8 @@ def load_mesh(path, up: str = "z", *, up_param: str = "up"):
             f"{path.name} is not watertight even after repair; the inside is "
             "decided by the winding number"
         )
-    mesh.apply_transform(_affine(rot))
+    info.up = resolve_up(mesh, path.suffix, up, up_param)  # on the repaired mesh, file axes
+    mesh.apply_transform(_affine(up_rotation(info.up.axis, up_param)))
     return mesh, info
 
 
@@ -300,7 +285,7 @@ def _noticeability(
     return N
 
 
-def _model(name, info, oracle, pitch, up: str, occ, origin) -> VoxelModel:
+def _model(name, info, oracle, pitch, occ, origin) -> VoxelModel:
     """Crop, sample noticeability and record the mesh -> voxel transform.
     `pitch` is in the loaded (normalised) mesh's units; the model's pitch
     and transform are in the file's units."""
@@ -308,7 +293,7 @@ def _model(name, info, oracle, pitch, up: str, occ, origin) -> VoxelModel:
     N = _noticeability(occ, origin, pitch, oracle)
     # file coords -> voxel coords: centre, scale to unit size, rotate up to +z,
     # shift to the grid, divide by pitch
-    R = up_rotation(up)
+    R = up_rotation(info.up.axis)
     T = np.eye(4)
     T[:3, :3] = R / (info.unit * pitch)
     T[:3, 3] = -(R @ info.centre / info.unit + origin) / pitch
@@ -325,7 +310,7 @@ def voxelize_one(path, resolution: int, up: str = "z", name: str | None = None) 
     pitch = float(mesh.extents.max()) / resolution
     occ, origin, amb = _classify(mesh, oracle, pitch)
     _check_inside(info, occ, amb)
-    return _model(name, info, oracle, pitch, up, occ, origin)
+    return _model(name, info, oracle, pitch, occ, origin)
 
 
 def check_resolution(resolution: int) -> None:
@@ -399,8 +384,8 @@ def voxelize_pair(
             f"the voxel counts of {na} ({target}) and {nb} ({cnt}) differ by "
             f"{100 * diff:.1f}% at resolution {resolution}; raise `resolution`"
         )
-    ma = _model(na, info_a, oa, pitch / t, up_a, occ_a, org_a)
-    mb = _model(nb, info_b, ob, pitch / s, up_b, occ_b, org_b)
+    ma = _model(na, info_a, oa, pitch / t, occ_a, org_a)
+    mb = _model(nb, info_b, ob, pitch / s, occ_b, org_b)
     # in file units: pitch in MESH_A's; B's scales relative to them
     ab = info_a.unit / info_b.unit
     params = {

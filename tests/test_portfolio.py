@@ -22,7 +22,21 @@ from tests.conftest import ROOT, run_cli
 
 LBLOCK, BOX = ROOT / "examples" / "lblock.stl", ROOT / "examples" / "box.stl"
 # an ample limit: a loaded machine must not cut a seed
-PAIR = [LBLOCK, BOX, "--pieces", 4, "-r", 8, "--time-limit", 300, "--quiet"]
+PAIR = [
+    LBLOCK,
+    BOX,
+    "--pieces",
+    4,
+    "-r",
+    8,
+    "--up-a",
+    "z",
+    "--up-b",
+    "z",
+    "--time-limit",
+    300,
+    "--quiet",
+]
 WINNER = 1  # of seeds 0..1, method plan
 
 

@@ -61,6 +61,9 @@ def summary(res) -> str:
             f"pieces          {len(p.pieces)} (voxels per piece {min(sizes)}..{max(sizes)}, "
             f"voxel {p.voxel_size_mm:g} mm)"
         )
+    for entry in (res.report or {}).get("up", []):
+        if entry["rule"] != "given":  # the axes "auto" chose
+            lines.append(f"{entry['line']}")
     if res.report and "appearance" in res.report:
         lines.append(
             "form            deleted boundary voxels   steady  shake  blanket  hard floor  static"

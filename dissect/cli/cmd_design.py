@@ -18,8 +18,15 @@ def add_solver_options(p):
 
     opt.pieces(p)
     opt.resolution(p, "voxels along the longest side of the larger model")
-    opt.up(p, "--up-a", "up_a", "up axis of MESH_A (x, y, z, -x, -y, -z)")
-    opt.up(p, "--up-b", "up_b", "up axis of MESH_B")
+    opt.up(
+        p,
+        "--up-a",
+        "up_a",
+        "up axis of MESH_A (auto, x, y, z, -x, -y, -z; default {default}: glTF is +y, other "
+        "formats their usual axis if the shape stands on it, else the most stable; "
+        "before auto the default was z)",
+    )
+    opt.up(p, "--up-b", "up_b", "up axis of MESH_B (the same choices; default {default})")
     opt.seed(p, "random seed; the same seed gives the same puzzle")
     opt.time_limit(p)
     opt.voxel_size(p, "voxel edge in mm written to puzzle.json (fab's default size; at most 1000)")
@@ -80,6 +87,13 @@ def portfolio_from_args(args):
     return PortfolioParams(**args_for(PortfolioParams, args))
 
 
+def print_up(report: dict) -> None:
+    """The up axes "auto" chose (report.json's `up`), one line each."""
+    for entry in report.get("up", []):
+        if entry["rule"] != "given":
+            print(entry["line"])
+
+
 def run(args) -> int:
     from dissect.cli.options import args_for
     from dissect.core.errors import RunFailure
@@ -96,6 +110,8 @@ def run(args) -> int:
         quiet=args.quiet,
         portfolio=portfolio_from_args(args),
     )
+    if not args.quiet:
+        print_up(res.report)
     if res.puzzle is None:
         where = (
             f"; the deepest partial result is in {out}/partial/" if res.partial is not None else ""

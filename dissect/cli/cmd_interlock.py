@@ -45,7 +45,14 @@ def configure(p):
     opt.seed(p, "random seed (default {default}); the same seed gives the same puzzle")
     opt.time_limit(p)
     opt.resolution(p, "mesh SHAPE only: voxels along the longest side")
-    opt.up(p, "--up", "up", "mesh SHAPE only: the mesh axis that points up (x, y, z, -x, -y, -z)")
+    opt.up(
+        p,
+        "--up",
+        "up",
+        "mesh SHAPE only: the mesh axis that points up (auto, x, y, z, -x, -y, -z; "
+        "default {default}: glTF is +y, other formats their usual axis if the shape stands "
+        "on it, else the most stable pose)",
+    )
     opt.voxel_size(p, "voxel edge in mm written to puzzle.json")
     opt.quiet(p)
     opt.output(p)
@@ -70,6 +77,9 @@ def run(args) -> int:
         voxel_size_mm=args.voxel_size_mm,
         quiet=args.quiet,
     )
+    up = res.report.get("up")
+    if up and up["rule"] != "given" and not args.quiet:
+        print(f"up of {res.report['shape']}: {up['axis']} (auto: {up['why']})")
     if res.labels is None:
         raise RunFailure(f"{message}; see {out}/partial/report.json")
     if not args.quiet:

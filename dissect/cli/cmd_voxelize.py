@@ -24,8 +24,9 @@ def configure(p):
         p,
         "--up",
         "up",
-        "the mesh axis that points up (x, y, z, -x, -y, -z); it becomes +z. "
-        "Give once for both meshes or once per mesh. Default: {default}",
+        "the mesh axis that points up (auto, x, y, z, -x, -y, -z); it becomes +z. "
+        "Give once for both meshes or once per mesh. Default: {default} (glTF is +y, other "
+        "formats their usual axis if the shape stands on it, else the most stable pose)",
         action="append",
         default=None,
     )
@@ -115,6 +116,8 @@ def run(args) -> int:
                 f"{f['name']}: {f['dims'][0]}x{f['dims'][1]}x{f['dims'][2]} grid, {f['voxels']} voxels "
                 f"({f['boundary_voxels']} on the boundary)"
             )
+        for m in models:
+            print(m.mesh.up.note(m.name))
         print(
             f"pitch {summary['pitch']:.6g} (mesh units of {models[0].name}); wrote {out}/",
             file=sys.stdout,

@@ -115,7 +115,8 @@ class Spec:
 
 # Specs several params dataclasses share (each stage has a voxel size, a seed, up axes).
 AXES = ("x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z")
-UP_AXIS = Spec(kind=str, choices=AXES, shown=AXES[:6], fold=True)  # a mesh's axis that becomes +z
+# a mesh's axis that becomes +z, or "auto": chosen per mesh (dissect.solver.upaxis)
+UP_AXIS = Spec(kind=str, choices=("auto",) + AXES, shown=("auto",) + AXES[:6], fold=True)
 SEED = Spec(kind=int, lo=0, hi=2**63 - 1)
 VOXEL_SIZE_MM = Spec(kind=float, lo=0, hi=1000.0, lo_open=True, unit="mm")  # a voxel's edge
 # the snug fit's contact pressure: the simulator's, and a printer profile's measured one

@@ -38,9 +38,18 @@ def pieces_image(puzzle: Puzzle, cell=(170, 150), columns: int = 6) -> Image.Ima
     return out
 
 
+def _title(form) -> str:
+    """A form's name, and its mesh's up axis when its source records one (solver.upaxis)."""
+    up = form.source.get("up") if isinstance(form.source, dict) else None
+    if not isinstance(up, str) or not up:
+        return form.name
+    shown = up if up[0] in "+-" else "+" + up
+    return f"{form.name}  (up: mesh {shown}{', auto' if 'up_auto' in form.source else ''})"
+
+
 def puzzle_overview(puzzle: Puzzle) -> Image.Image:
     forms = [form_image(f.labels) for f in puzzle.forms]
-    top = side_by_side(forms, [f.name for f in puzzle.forms])
+    top = side_by_side(forms, [_title(f) for f in puzzle.forms])
     pieces = pieces_image(puzzle, columns=max(3, top.width // 170))
     out = Image.new("RGB", (max(top.width, pieces.width), top.height + pieces.height), "white")
     out.paste(top, (0, 0))

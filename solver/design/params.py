@@ -34,12 +34,13 @@ def _check_choice(name: str, value, choices) -> None:
 @dataclass(frozen=True)
 class ShapeParams:
     """Section 3, the two voxel models: how finely the meshes are voxelized,
-    which mesh axis points up in each (it becomes +z), and the voxel's edge
+    which mesh axis points up in each (it becomes +z; "auto": from the file's
+    format, else how the shape stands, solver/upaxis.py), and the voxel's edge
     written to puzzle.json (fab's and sim's default size)."""
 
     resolution: int = param(16, lo=4, hi=64, unit="voxels")  # along the larger model's longest side
-    up_a: str = param("z", spec=UP_AXIS)
-    up_b: str = param("z", spec=UP_AXIS)
+    up_a: str = param("auto", spec=UP_AXIS)
+    up_b: str = param("auto", spec=UP_AXIS)
     voxel_size_mm: float = param(8.0, spec=VOXEL_SIZE_MM)
 
     def __post_init__(self):

@@ -95,6 +95,7 @@ def run_design(
 
 def _finish(res: DesignResult, models, vparams: dict, params: Params, out_dir) -> DesignResult:
     res.report["voxelization"] = vparams
+    res.report["up"] = [up_entry(m) for m in models]
     if res.puzzle is not None and "steadiness" not in res.report:
         res.report["steadiness"] = steadiness.summary(None)  # nothing checked: say so
     write_run(
@@ -106,6 +107,19 @@ def _finish(res: DesignResult, models, vparams: dict, params: Params, out_dir) -
         else lambda part: _write_partial(res.partial, models, part, params.pieces),
     )
     return res
+
+
+def up_entry(model) -> dict:
+    """report.json's record of a form's up axis: {form, axis (+x .. -z), rule, why, line}
+    (`line` is what the command prints; rule "given" when the caller named the axis)."""
+    up = model.mesh.up
+    return {
+        "form": model.name,
+        "axis": up.signed,
+        "rule": up.rule,
+        "why": up.why,
+        "line": up.note(model.name),
+    }
 
 
 def check_values(**values) -> None:

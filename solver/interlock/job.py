@@ -48,6 +48,8 @@ def run_interlock(
     res = interlock(shape.occupancy, req, bar)
     bar.close("done" if res.labels is not None else "failed")
     res.report["shape"] = shape.name
+    if shape.up is not None:
+        res.report["up"] = {"axis": shape.up.signed, "rule": shape.up.rule, "why": shape.up.why}
     message = ""
     puzzle = None
     if res.labels is not None:

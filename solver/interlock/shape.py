@@ -25,6 +25,7 @@ class Shape:
     occupancy: np.ndarray  # (nx, ny, nz) bool, +z up
     source: dict = field(default_factory=dict)  # the form's `source` entry
     warnings: list[str] = field(default_factory=list)
+    up: object = None  # a mesh's solver.upaxis.UpChoice (None for a primitive)
 
     @property
     def voxels(self) -> int:
@@ -83,5 +84,7 @@ def load_shape(spec: str, resolution: int = 16, up: str = "z") -> Shape:
     model = voxelize_one(spec, resolution, up)
     src = model.source()
     src["resolution"] = resolution
-    src["up"] = up
-    return Shape(model.name, model.occupancy.astype(bool), src, list(model.mesh.warnings))
+    src["up"] = model.mesh.up.axis  # as given, or the one "auto" chose (src has up_auto then)
+    return Shape(
+        model.name, model.occupancy.astype(bool), src, list(model.mesh.warnings), model.mesh.up
+    )
