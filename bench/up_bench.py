@@ -36,6 +36,12 @@ def references() -> list[tuple[Path, str, str]]:
             if f not in seen and (MESHES / f).exists():
                 seen.add(f)
                 out.append((MESHES / f, up, "design_bench"))
+    for f in sorted(MESHES.glob("*")):  # meshes no pair uses: listed without a reference
+        if (
+            f.suffix.lower() in (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
+            and f.name not in seen
+        ):
+            out.append((f, "", "shared, no pair"))
     text = (ROOT / "examples" / "SOURCES.md").read_text()
     for line in text.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
@@ -48,12 +54,13 @@ def references() -> list[tuple[Path, str, str]]:
 
 
 def sign(a: str) -> str:
-    return a if a[0] in "+-" else "+" + a
+    return a if not a or a[0] in "+-" else "+" + a
 
 
 def main() -> int:
     refs = references()
     loaded = [(p, ref, where, load_mesh(p, "z")[0]) for p, ref, where in refs]
+    judged = [x for x in loaded if x[1]]
     print(
         "| mesh | from | reference | auto | rule | agrees | most stable alone | "
         + " | ".join(sign(a) for a in upaxis.TIE_ORDER)
@@ -69,13 +76,14 @@ def main() -> int:
         scores = upaxis.toppling_accelerations(mesh)
         agree["auto"] += ch.signed == sign(ref)
         agree["stable"] += alone.signed == sign(ref)
+        said = ("yes" if ch.signed == sign(ref) else "no") if ref else "-"
         print(
-            f"| {p.name} | {where} | {sign(ref)} | {ch.signed} | {ch.rule} | "
-            f"{'yes' if ch.signed == sign(ref) else 'no'} | {alone.signed} | "
+            f"| {p.name} | {where} | {sign(ref) or '-'} | {ch.signed} | {ch.rule} | "
+            f"{said} | {alone.signed} | "
             + " | ".join(f"{scores[a]:.2f}" for a in upaxis.TIE_ORDER)
             + f" | {sec:.2f} |"
         )
-    n = len(loaded)
+    n = len(judged)
     print(
         f"\nagree: auto {agree['auto']} of {n}, the most stable pose alone {agree['stable']} of {n}"
     )
@@ -86,7 +94,7 @@ def main() -> int:
             upaxis.STANDS_G, upaxis.SUPPORT_BAND = g, band
             k = sum(
                 upaxis.resolve_up(mesh, p.suffix, "auto").signed == sign(ref)
-                for p, ref, _, mesh in loaded
+                for p, ref, _, mesh in judged
             )
             print(f"| {g} | {band} | {k} of {n} |")
     upaxis.STANDS_G, upaxis.SUPPORT_BAND = keep
