@@ -138,6 +138,38 @@ def test_design_up_z_is_byte_identical_to_before_auto(tmp_path, cli):
     r = cli("design", LBLOCK, BOX, "--up-a", "z", "--up-b", "z", *args, "-o", out)
     assert r.returncode == 0, r.stderr
     _same_as_before_auto(out / "puzzle.json", DATA / "upz_lblock_box_design.json")
+    # the default: auto picks z for both STL files, so the same puzzle, but for the
+    # forms' source (up, up_auto) and meta's up (as asked: auto)
+    out2 = tmp_path / "a"
+    r = cli("design", LBLOCK, BOX, *args[:-1], "-o", out2)
+    assert r.returncode == 0, r.stderr
+    assert "up of lblock: +z (auto: stands on its usual stl axis" in r.stdout
+    assert "up of box: +z (auto:" in r.stdout
+    auto = json.loads((out2 / "puzzle.json").read_text())
+    before = json.loads((out / "puzzle.json").read_text())
+    assert auto["meta"].pop("up") == ["auto", "auto"] and before["meta"].pop("up") == ["z", "z"]
+    for f in auto["forms"]:
+        assert f["source"].pop("up") == "z" and f["source"].pop("up_auto")["rule"] == "usual"
+    assert auto == before
+    report = json.loads((out2 / "report.json").read_text())
+    assert [(u["form"], u["axis"], u["rule"]) for u in report["up"]] == [
+        ("lblock", "+z", "usual"),
+        ("box", "+z", "usual"),
+    ]
+
+
+def test_build_summary_prints_the_axes_auto_chose():
+    from types import SimpleNamespace
+
+    from dissect.cli.cmd_build import summary
+
+    up = [
+        {"form": "a", "rule": "usual", "line": "up of a: +y (auto: stands on its usual obj axis)"},
+        {"form": "b", "rule": "given", "line": "up of b: +z (given)"},
+    ]
+    res = SimpleNamespace(puzzle=None, report={"up": up}, sim=None, manifest=None, seconds={})
+    text = summary(res)
+    assert "up of a: +y (auto: stands on its usual obj axis)" in text and "up of b" not in text
 
 
 def test_voxelize_cli_prints_the_chosen_axis(tmp_path, cli):

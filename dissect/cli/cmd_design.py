@@ -22,11 +22,11 @@ def add_solver_options(p):
         p,
         "--up-a",
         "up_a",
-        "up axis of MESH_A (auto, x, y, z, -x, -y, -z; default {default}: glTF is +y, other "
+        "up axis of MESH_A (auto, x, y, z, -x, -y, -z; auto: glTF is +y, other "
         "formats their usual axis if the shape stands on it, else the most stable; "
         "before auto the default was z)",
     )
-    opt.up(p, "--up-b", "up_b", "up axis of MESH_B (the same choices; default {default})")
+    opt.up(p, "--up-b", "up_b", "up axis of MESH_B (the same choices)")
     opt.seed(p, "random seed; the same seed gives the same puzzle")
     opt.time_limit(p)
     opt.voxel_size(p, "voxel edge in mm written to puzzle.json (fab's default size; at most 1000)")

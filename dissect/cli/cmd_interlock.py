@@ -50,7 +50,7 @@ def configure(p):
         "--up",
         "up",
         "mesh SHAPE only: the mesh axis that points up (auto, x, y, z, -x, -y, -z; "
-        "default {default}: glTF is +y, other formats their usual axis if the shape stands "
+        "auto: glTF is +y, other formats their usual axis if the shape stands "
         "on it, else the most stable pose)",
     )
     opt.voxel_size(p, "voxel edge in mm written to puzzle.json")
