@@ -1,7 +1,7 @@
 """`dissect build`: two meshes -> designed, verified, fabricated, simulated
 and documented puzzle, in one directory.
 
-Stages run in order - design, verify, fab, sim, manual - and the run stops at
+Stages run in order - design, verify, count, fab, sim, manual - and the run stops at
 the first one that fails, with one line naming the stage and what to change.
 The whole build is written into a folder beside DIR and swapped in for DIR
 at the end (dissect.core.io.replaced_dir): DIR holds the earlier build or
@@ -24,13 +24,14 @@ from dissect.core.progress import Progress, ProgressBar
 from dissect.core.specs import check, like
 from dissect.fab.fabparams import FabParams
 from dissect.sim.simparams import SimParams
+from dissect.solver.countparams import CountParams
 from dissect.solver.design.params import Params, ShapeParams
 
 if TYPE_CHECKING:  # the portfolio loads the designer; BuildParams stays light (the CLI reads it)
     from dissect.core.puzzle import Puzzle
     from dissect.solver.design.portfolio import PortfolioParams
 
-STAGES = ("design", "verify", "fab", "sim", "manual")
+STAGES = ("design", "verify", "count", "fab", "sim", "manual")
 
 
 class StageFailure(DissectError):
@@ -51,7 +52,8 @@ class BuildParams:
     the reconfiguration, the design's seed portfolio (design.portfolio: more
     than one job runs seeds in parallel) and the simulator's parameters
     (dissect.sim.simparams.SimParams; None: its defaults, with the printer
-    profile's measured `fit_pressure_kpa` when it has one)."""
+    profile's measured `fit_pressure_kpa` when it has one) and how long the
+    count of each form's assemblies may search (dissect.solver.count)."""
 
     design: Params
     printer: str
@@ -63,6 +65,7 @@ class BuildParams:
     gif: bool = False
     portfolio: PortfolioParams = field(default_factory=lambda: _one_seed())
     sim: SimParams | None = None
+    count: CountParams = field(default_factory=CountParams)
 
     def __post_init__(self):
         check(self)
@@ -80,6 +83,7 @@ class BuildResult:
     seconds: dict = field(default_factory=dict)
     puzzle: Puzzle | None = None
     report: dict | None = None
+    count: dict | None = None
     manifest: dict | None = None
     sim: dict | None = None
     manual: dict | None = None
@@ -174,6 +178,7 @@ def _stages(
     from dissect.fab import fabricate
     from dissect.manual import write_manual
     from dissect.sim import simulate
+    from dissect.solver.count import count_puzzle
     from dissect.solver.design import design
 
     dp = bp.design
@@ -221,6 +226,16 @@ def _stages(
     rep = timed("verify", lambda: verify(d.puzzle))
     if not rep["valid"]:
         raise StageFailure("verify", "the designed puzzle is invalid: " + rep["reasons"][0], 1, res)
+
+    # how many ways each form goes together (report.json's `count`, the
+    # summary and the manual's cover); a search stopped by its time limit
+    # gives a lower bound and the build goes on
+    bar, cb = _bar("count", quiet, watch)
+    res.count = timed("count", lambda: count_puzzle(d.puzzle, bp.count, progress=cb))
+    bar.close()
+    if res.report is not None:
+        res.report["count"] = res.count
+        write_json_atomic(out / "report.json", res.report)
 
     bar, cb = _bar("fab", quiet, watch)
     res.manifest = timed(
@@ -280,6 +295,7 @@ def _stages(
             out / "manual",
             fab_dir=out / "fab",
             sim_report=res.sim,
+            count=res.count,
             gif=bp.gif,
             progress=cb,
         ),

@@ -137,6 +137,7 @@ def _cover(
     fab: FabInfo | None,
     report: dict | None = None,
     sim: SimInfo | None = None,
+    count: dict | None = None,
 ) -> Page:
     vs = puzzle.voxel_size_mm
     figs = []
@@ -159,6 +160,14 @@ def _cover(
         ("Piece sizes", f"{min(sizes)} to {max(sizes)} voxels"),
         ("Voxels per form", ", ".join(str(int((f.labels > 0).sum())) for f in puzzle.forms)),
     ]
+    if count:  # dissect.solver.count: whether the designed assembly is the only one
+        facts.append(
+            (
+                "Ways to assemble",
+                "; ".join(f"{c['form']}: {c['verdict']}" for c in count["forms"])
+                + " (turning a whole form counts once)",
+            )
+        )
     blocks = [
         Para(
             f"One set of {len(puzzle.pieces)} pieces that assembles into "
@@ -547,10 +556,13 @@ def compose(
     fab: FabInfo | None,
     sim: SimInfo | None,
     warnings: list[str],
+    count: dict | None = None,
 ) -> Document:
     """`images`: {"cover": [src per form], "cover_aspect", "parts": {id: src}, "part_aspect",
     "steps": [[shot dict per move] per section]} with shot dicts holding src, aspect, view, blocked."""
-    pages = [_cover(puzzle, title, images["cover"], images["cover_aspect"], fab, report, sim)]
+    pages = [
+        _cover(puzzle, title, images["cover"], images["cover_aspect"], fab, report, sim, count)
+    ]
     pages += _parts_pages(puzzle, images["parts"], images["part_aspect"], fab)
     for si, sec in enumerate(sections):
         for move, shot in zip(sec.moves, images["steps"][si]):

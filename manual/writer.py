@@ -60,6 +60,7 @@ def write_manual(
     progress: Progress | None = None,
     title: str | None = None,
     image_width: int = 1000,
+    count: dict | None = None,
 ) -> dict:
     """Write the manual of `puzzle` (a dissect.core.puzzle.Puzzle or a path) into `out_dir`.
 
@@ -68,7 +69,8 @@ def write_manual(
     gif: also DIR/reconfigure.gif. progress: called after each page and picture.
     title: the cover's and footers' (default: the puzzle's meta title or name,
     else its form names). image_width: step pictures are image_width x 0.76
-    image_width pixels (300..4000).
+    image_width pixels (300..4000). count: the puzzle's assemblies counted
+    (dissect.solver.count.count_puzzle's dict; the cover says them).
     Returns {"pdf", "html", "gif", "index", "images", "pages", "steps",
     "valid", "warnings", "dir"}: the written paths, the page count and per-step
     details."""
@@ -225,6 +227,7 @@ def write_manual(
             fab,
             sim,
             warnings,
+            count=count,
         )
         missing = missing_glyphs(doc)
         if missing:

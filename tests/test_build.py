@@ -54,7 +54,7 @@ def built(tmp_path_factory):
 def test_build_succeeds_with_summary(built):
     r, out = built
     assert r.returncode == 0, r.stderr
-    for needle in ("pieces", "deleted boundary voxels", "plates", "seconds"):
+    for needle in ("pieces", "deleted boundary voxels", "plates", "seconds", "assemblies "):
         assert needle in r.stdout
 
 
@@ -71,6 +71,12 @@ def test_every_output_exists(built):
     ):
         assert (out / rel).exists(), rel
     assert list((out / "fab" / "pieces").glob("piece_*.stl"))
+    # the count of each form's assemblies (dissect.solver.count), on the manual's cover too
+    count = json.loads((out / "report.json").read_text())["count"]
+    assert [f["form"] for f in count["forms"]] == ["brick_a", "brick_b"]
+    assert all(f["assemblies"] >= 1 for f in count["forms"])
+    html = (out / "manual" / "manual.html").read_text()
+    assert "Ways to assemble" in html and count["forms"][0]["verdict"] in html
     assert not [p for p in out.parent.rglob("*") if p.name.startswith(".")]
 
 

@@ -3,7 +3,7 @@
 NAME = "build"
 HELP = "design, verify, fabricate, simulate and document a puzzle from two meshes"
 DESCRIPTION = (
-    "Run design -> verify -> fab -> sim -> manual and write DIR/puzzle.json, DIR/report.json, "
+    "Run design -> verify -> count -> fab -> sim -> manual and write DIR/puzzle.json, DIR/report.json, "
     "DIR/fab/, DIR/sim.json, DIR/manual/. Stops at the first stage that fails with one line "
     "naming the stage and what to change, keeping what earlier stages wrote; ends with a summary "
     "table. Exit 0 on success, 1 when a stage fails, 2 on bad input."
@@ -18,6 +18,16 @@ def configure(p):
     add_solver_options(p)
     opt.printer(p, "printer profile (see `dissect printers`)")
     opt.clearance(p, "gap between mating faces in mm (default: the printer profile's)")
+    from dissect.solver.countparams import CountParams
+
+    opt.field_option(
+        p,
+        CountParams,
+        "count_time_limit_s",
+        "--count-time-limit",
+        metavar="SEC",
+        help="seconds the count of each form's assemblies may search (`dissect count`)",
+    )
     p.add_argument(
         "--gif", action="store_true", help="also animate the reconfiguration in the manual"
     )
@@ -29,6 +39,7 @@ def run(args) -> int:
 
     from dissect.core.io import check_output_dir
     from dissect.pipeline import BuildParams, StageFailure, build
+    from dissect.solver.countparams import CountParams
 
     from . import speak_flags
     from .cmd_design import params_from_args, portfolio_from_args
@@ -37,7 +48,11 @@ def run(args) -> int:
     out = check_output_dir(args.output, inputs=[args.mesh_a, args.mesh_b, args.printer])
     params = BuildParams(
         **args_for(
-            BuildParams, args, design=params_from_args(args), portfolio=portfolio_from_args(args)
+            BuildParams,
+            args,
+            design=params_from_args(args),
+            portfolio=portfolio_from_args(args),
+            count=CountParams(**args_for(CountParams, args)),
         )
     )
     try:
@@ -93,6 +108,12 @@ def summary(res) -> str:
                 "load of the static check; hard-floor drops are reported; `dissect sim --strict` "
                 "requires them: docs/sim.md)"
             )
+    if res.count:
+        lines.append(
+            "assemblies      "
+            + "; ".join(f"{f['form']} {f['verdict']}" for f in res.count["forms"])
+            + " (rotations of a form counted once: docs/export.md)"
+        )
     if res.manifest:
         plates = res.manifest.get("plates", [])
         lines.append(

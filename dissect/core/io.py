@@ -66,6 +66,7 @@ OUTPUT_MARKERS = (
     "manual.json",
     "voxelization.json",
     "calibration.json",
+    "export.json",
 )
 
 
@@ -120,6 +121,34 @@ def check_output_dir(path, inputs=()) -> Path:
         raise InputError(
             f"output folder {path} cannot be written ({exc.strerror or exc})"
         ) from None
+    return path
+
+
+def check_output_file(path, inputs=()) -> Path:
+    """Validate an output file before any work is done (InputError, exit 2, if
+    unusable): not a folder, not one of `inputs`, and a file can be made
+    beside it (it is then written by `write_bytes_atomic`: aside, and renamed
+    over the old one only when complete)."""
+    if str(path) == "":
+        raise InputError("the output file name is empty")
+    path = Path(path)
+    try:
+        if path.is_dir():
+            raise InputError(f"output {path} is a folder: name a file")
+        target = path.resolve()
+        for inp in inputs:
+            if inp is not None and Path(inp).resolve() == target:
+                raise InputError(f"output {path} is the input {inp}: write to another file")
+        probe = target.parent
+        while not probe.exists():
+            probe = probe.parent
+        if not probe.is_dir():
+            raise InputError(f"output {path}: {probe} is not a folder")
+        fd, tmp = tempfile.mkstemp(dir=probe, prefix=".dissect-probe-")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise InputError(f"output file {path} cannot be written ({exc.strerror or exc})") from None
     return path
 
 
