@@ -43,6 +43,7 @@ no time and no file name. Plain data in, bytes out; no geometry library.
 from __future__ import annotations
 
 import gzip
+import re
 
 import numpy as np
 
@@ -229,11 +230,18 @@ def burrtxt_assemblies(text: str, dims) -> list[np.ndarray]:
     their border line and are skipped. For tests and bench/count_bench.py."""
     X, Y, Z = (int(v) for v in dims)
     border = " " + " ".join(["+" + "-" * X + "+"] * Z)
+    row_form = re.compile(" " + " ".join([f"![^!]{{{X}}}!"] * Z))
     lines = text.splitlines()
     out = []
     i = 0
     while i < len(lines):
-        if lines[i] != border or i + Y + 1 >= len(lines) or lines[i + Y + 1] != border:
+        rows = lines[i + 1 : i + 1 + Y]
+        if (
+            lines[i] != border
+            or i + Y + 1 >= len(lines)
+            or lines[i + Y + 1] != border
+            or not all(row_form.fullmatch(r) for r in rows)
+        ):
             i += 1
             continue
         g = np.zeros((X, Y, Z), dtype=np.int64)
