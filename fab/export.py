@@ -60,6 +60,8 @@ def export(puzzle: Puzzle | str | Path, out, params: ExportParams, *, source=Non
         puzzle = load(puzzle)
     k = _form_index(puzzle, params)
     out = Path(out)
+    if source is not None and Path(source).is_dir():  # a folder holding puzzle.json
+        source = Path(source) / "puzzle.json"
     if params.to == "stl":
         check_output_dir(out, inputs=[source])
     else:

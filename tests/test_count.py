@@ -132,3 +132,21 @@ def test_count_puzzle_and_cli(cli, tmp_path):
     assert summary_line(data["forms"][0]).startswith("cups_a: unique (1 of 1 come apart")
     r = cli("count", path, "--time-limit", "-1")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--time-limit" in r.stderr
+
+
+def test_manual_reads_the_count_of_a_report(tmp_path):
+    """`dissect manual --count`: report.json's `count` or `dissect count --json`,
+    refused (one line) when it has no count or counts other forms."""
+    from dissect.cli.cmd_manual import read_count
+
+    puzzle = samples.nested_cups(forms=2)
+    rep = count_puzzle(puzzle, CountParams(count_time_limit_s=30))
+    (tmp_path / "count.json").write_text(json.dumps(rep))
+    (tmp_path / "report.json").write_text(json.dumps({"seed": 1, "count": rep}))
+    assert read_count(tmp_path / "count.json", puzzle) == rep
+    assert read_count(tmp_path / "report.json", puzzle) == rep
+    (tmp_path / "other.json").write_text(json.dumps({"seed": 1}))
+    with pytest.raises(InputError, match="no count of assemblies"):
+        read_count(tmp_path / "other.json", puzzle)
+    with pytest.raises(InputError, match="counts the forms"):
+        read_count(tmp_path / "count.json", samples.nested_cups(forms=1))

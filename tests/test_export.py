@@ -145,8 +145,8 @@ def test_stl_pieces_stand_where_they_are_in_the_form(tmp_path):
 
 
 def test_step_has_a_solid_per_piece(tmp_path):
-    """Two slabs (a small puzzle: sewing a piece's faces takes OpenCascade about
-    a second per thousand triangles)."""
+    """Two slabs: a solid per piece, of the piece's volume and place, each a box
+    of 6 faces (the coplanar triangles merged), and the same bytes again."""
     import cadquery as cq
 
     puzzle = samples.two_slabs()

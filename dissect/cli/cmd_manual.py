@@ -39,6 +39,15 @@ def configure(p):
         ),
     )
     p.add_argument(
+        "--count",
+        metavar="REPORT.json",
+        default=None,
+        help=(
+            "report.json of `dissect build`, or what `dissect count --json` printed: "
+            "the cover says how many ways each form goes together (default: none)"
+        ),
+    )
+    p.add_argument(
         "--gif",
         action="store_true",
         help="also write DIR/reconfigure.gif, an animation of the pieces sliding out of form 1 "
@@ -70,14 +79,16 @@ def run(args) -> int:
 
     from .puzzle_input import load_checked
 
-    check_output_dir(args.output, inputs=[args.puzzle, args.fab_dir, args.sim])
+    check_output_dir(args.output, inputs=[args.puzzle, args.fab_dir, args.sim, args.count])
     puzzle = load_checked(args.puzzle, verify=not args.no_verify)
+    count = read_count(args.count, puzzle) if args.count is not None else None
     bar = ProgressBar("manual", quiet=args.quiet)
     res = write_manual(
         puzzle,
         args.output,
         fab_dir=args.fab_dir,
         sim_report=args.sim,
+        count=count,
         gif=args.gif,
         progress=bar,
         title=args.title,
@@ -96,3 +107,31 @@ def run(args) -> int:
             "note: the checker finds this puzzle invalid; see the check page (or `dissect verify`)"
         )
     return 0
+
+
+def read_count(path, puzzle) -> dict:
+    """The count of each form's assemblies in `path` (report.json's `count`, or
+    `dissect count --json`); InputError when it has none or counts other forms."""
+    import json
+    from pathlib import Path
+
+    from dissect.core.errors import InputError
+
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"--count {path}: cannot read it as JSON ({exc})") from None
+    count = doc.get("count", doc) if isinstance(doc, dict) else None
+    forms = count.get("forms") if isinstance(count, dict) else None
+    if not isinstance(forms, list) or not all(
+        isinstance(f, dict) and "form" in f and "verdict" in f for f in forms
+    ):
+        raise InputError(
+            f"--count {path}: no count of assemblies in it (see `dissect count --json`)"
+        )
+    names = [f.name for f in puzzle.forms]
+    if [f["form"] for f in forms] != names:
+        raise InputError(
+            f"--count {path} counts the forms {[f['form'] for f in forms]}, the puzzle has {names}"
+        )
+    return count
