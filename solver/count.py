@@ -16,8 +16,8 @@ symmetry as BurrTools does: one piece (of those without a congruent twin,
 the one left with the fewest) may take only one placement of each orbit of
 its placements under the form's rotations; every assembly has an image that
 places it so, and the formula's search space shrinks by up to the number of
-those rotations (the Soma cube's 480 assemblies, up to rotation: 65 s to
-prove none is left without it, 1.5 s with it). The designed assembly is blocked
+those rotations (the Soma cube's 480 assemblies, up to rotation: 41 s CPU
+without it, 1.5 s with it; docs/export.md). The designed assembly is blocked
 first: the count is 1 + the assemblies found after it, and a count of 1 with
 the search complete means the designed assembly is the only one (`unique`).
 
