@@ -389,7 +389,10 @@ def solve(
     the static check first: while a form is not steady, every other step
     re-solves the pieces around its weakest group, allowed `slack` more
     noticeable deletions, and is kept when the check's deficit falls (or stays
-    and the holes shrink); a steady form is never traded for fewer holes."""
+    and the holes shrink). When the deficit has not fallen for half the
+    patience, the climb has stalled and the steps turn to the holes: a step
+    with fewer deletions is kept even if an unsteady form's deficit rises.
+    Either way a steady form is never traded for fewer holes."""
     from pysat.card import ITotalizer
     from pysat.solvers import Solver
 
@@ -432,7 +435,7 @@ def solve(
         tot = ITotalizer(lits=f.cost, ubound=len(f.cost), top_id=f.top) if f.cost else None
         if tot is not None:
             s.append_formula(tot.cnf.clauses)
-        last_gain = 0
+        last_gain = last_climb = 0
         for step in range(lns_steps):
             unsteady = verdict is not None and verdict.deficit > 0
             if step - last_gain >= patience or tot is None or (cost == 0 and not unsteady):
@@ -441,7 +444,10 @@ def solve(
                 stats.stopped_by_deadline = True
                 break
             stats.steps = step + 1
-            if unsteady and step % 2 == 0:
+            # the climb stalls on pairs whose weak groups no neighbourhood
+            # repairs (bunny-cube: 50 steps, none kept, 40 % of the boundary lost)
+            climbing = unsteady and step - last_climb < patience // 2
+            if climbing and step % 2 == 0:
                 # around the group the fit holds worst, in the form that fails most
                 k = int(np.argmax(verdict.failing))
                 weak = steady.weak(state, k)
@@ -464,19 +470,24 @@ def solve(
                 s2 = f.decode(v2)
                 better = c2 < cost
                 if verdict is not None:
-                    j2 = steady.judge(s2, verdict)  # None: the weakest fits rule it out
+                    # None: the weakest fits rule it out
+                    j2 = steady.judge(s2, verdict, climbing)
                     stats.judged += 1
                     better = (
                         j2 is not None
                         and j2.keeps(verdict)
                         and (
                             j2.deficit < verdict.deficit - 1e-9
-                            or (j2.deficit <= verdict.deficit + 1e-9 and c2 < cost)
+                            or (
+                                c2 < cost and (j2.deficit <= verdict.deficit + 1e-9 or not climbing)
+                            )
                         )
                     )
                 if better:
                     val, cost, state = v2, c2, s2
                     if verdict is not None:
+                        if j2.deficit < verdict.deficit - 1e-9:
+                            last_climb = step + 1
                         verdict = j2
                         stats.steadiness.setdefault("trajectory", []).append(
                             (step + 1, round(verdict.deficit, 3), list(verdict.failing))
@@ -515,7 +526,7 @@ def _says(verdict) -> str:
 class Steadiness:
     """What the improvement steps judge candidates by (see `solve`)."""
 
-    judge: object  # (State, reference Judgement | None) -> steadiness.Judgement | None
+    judge: object  # (State, reference Judgement | None, bounded) -> Judgement | None
     weak: object  # (State, form k) -> piece ids of its weakest group
     slack: float  # a steadiness step may add this share of the noticeable deletions
 
@@ -583,7 +594,9 @@ def design(
     if pp.steady:
         proto = Protocol()
         steady = Steadiness(
-            judge=lambda state, ref=None: steadiness.judge(state, voxel_mm, proto, ref),
+            judge=lambda state, ref=None, bounded=True: steadiness.judge(
+                state, voxel_mm, proto, ref, bounded
+            ),
             weak=lambda state, k: steadiness.weak_pieces(
                 steadiness.labels_of(state, k), voxel_mm, proto
             ),

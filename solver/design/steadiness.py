@@ -122,13 +122,18 @@ REJECTED = None  # judge's answer for a candidate the bounds already rule out
 
 
 def judge(
-    state: State, voxel_mm: float, p: Protocol, reference: Judgement | None = None
+    state: State,
+    voxel_mm: float,
+    p: Protocol,
+    reference: Judgement | None = None,
+    bounded: bool = True,
 ) -> Judgement | None:
     """The static check of both forms of `state` at voxels of `voxel_mm`. With
     `reference` (the current puzzle's), a candidate that cannot be kept is
     rejected (None) from the weakest fits alone, before any linear programme:
-    one that fails a load of a form `reference` finds steady, or whose deficit
-    is already above `reference`'s by the bounds."""
+    one that fails a load of a form `reference` finds steady, or (when
+    `bounded`: the deficit must not rise) whose deficit is already above
+    `reference`'s by the bounds."""
     forms = [labels_of(state, k) for k in range(len(state.lab))]
     loads = [static_loads(lab, voxel_mm, p) for lab in forms]
     if reference is not None:
@@ -140,7 +145,7 @@ def judge(
                 if short > 0 and reference.failing[k] == 0:
                     return REJECTED
                 lower += short
-        if lower > reference.deficit + 1e-9:
+        if bounded and lower > reference.deficit + 1e-9:
             return REJECTED
     deficit, failing, weak = 0.0, [], []
     for lab, ls in zip(forms, loads):
