@@ -77,12 +77,13 @@ def is_strongly_connected(adj: np.ndarray, nodes: list[int]) -> bool:
     return _scc(adj[np.ix_(nodes, nodes)])[0] == 1
 
 
-def gi_violations(G: np.ndarray, nodes: list[int]) -> list[dict]:
+def gi_violations(G: np.ndarray, nodes: list[int], pairs=None) -> list[dict]:
     """Direction pairs whose union graph is not strongly connected, each with
     the free subsets (sink components); `free_subset` is the smallest one,
-    chosen as shared/tools/verify_puzzle.py chooses it."""
+    chosen as shared/tools/verify_puzzle.py chooses it. `pairs`: the direction
+    pairs tested (default the 15; a planar puzzle's 6: dissect.core.planar)."""
     out = []
-    for d1, d2 in DIR_PAIRS:
+    for d1, d2 in DIR_PAIRS if pairs is None else pairs:
         adj = G[d1] | G[d2]
         if not is_strongly_connected(adj, nodes):
             sinks = sink_components(adj, nodes)
@@ -100,12 +101,12 @@ def is_generalized_interlocking(G: np.ndarray, nodes: list[int]) -> bool:
     return all(is_strongly_connected(G[d1] | G[d2], nodes) for d1, d2 in DIR_PAIRS)
 
 
-def free_directions(G: np.ndarray, nodes: list[int]) -> dict[int, list[str]]:
-    """Per piece, the directions along which no other piece blocks it."""
+def free_directions(G: np.ndarray, nodes: list[int], dirs=range(6)) -> dict[int, list[str]]:
+    """Per piece, the directions (of `dirs`) along which no other piece blocks it."""
     sub = G[:, nodes][:, :, nodes]
     out = {}
     for i, p in enumerate(nodes):
-        out[int(p)] = [DIR_NAMES[d] for d in range(6) if not sub[d, i].any()]
+        out[int(p)] = [DIR_NAMES[d] for d in dirs if not sub[d, i].any()]
     return out
 
 
@@ -119,23 +120,23 @@ def reachability(adj: np.ndarray) -> np.ndarray:
         R = R2
 
 
-def interlocking_key(G: np.ndarray, nodes: list[int]) -> int | None:
+def interlocking_key(G: np.ndarray, nodes: list[int], dirs=range(6)) -> int | None:
     """The key of a conventional (single-key) interlocking assembly, or None.
 
     Conventional interlocking: the only mobile subsets are the key and its
     complement. A closed set of G_d containing a non-key piece v contains
     reach_d(v), so the test is exact: for every d and every v != key,
     reach_d(v) covers all pieces but the key, and the key is free along some d.
-    Defined for three or more pieces."""
+    Defined for three or more pieces; `dirs`: the directions pieces move along."""
     if len(nodes) < 3:
         return None
     sub = G[:, nodes][:, :, nodes]
-    reach = [reachability(sub[d]) for d in range(6)]
+    reach = {d: reachability(sub[d]) for d in dirs}
     idx = np.arange(len(nodes))
     for k in range(len(nodes)):
         others = idx != k
-        ok = all(reach[d][np.ix_(others, others)].all() for d in range(6))
-        if ok and any(not sub[d, k][others].any() for d in range(6)):
+        ok = all(reach[d][np.ix_(others, others)].all() for d in dirs)
+        if ok and any(not sub[d, k][others].any() for d in dirs):
             return int(nodes[k])
     return None
 
@@ -147,14 +148,16 @@ def removable(labels: np.ndarray, pid: int, d: int, present) -> bool:
     return not ahead(others, d)[labels == pid].any()
 
 
-def greedy_disassembly(labels: np.ndarray, nodes: list[int]) -> list[tuple[int, str]] | None:
-    """A single-piece-to-infinity removal order, or None. Removing a piece never
-    blocks another, so trying pieces greedily finds an order iff one exists."""
+def greedy_disassembly(
+    labels: np.ndarray, nodes: list[int], dirs=range(6)
+) -> list[tuple[int, str]] | None:
+    """A single-piece-to-infinity removal order along `dirs`, or None. Removing a
+    piece never blocks another, so trying pieces greedily finds an order iff one exists."""
     left = list(nodes)
     order = []
     while len(left) > 1:
         for pid in left:
-            d = next((d for d in range(6) if removable(labels, pid, d, left)), None)
+            d = next((d for d in dirs if removable(labels, pid, d, left)), None)
             if d is not None:
                 order.append((pid, DIR_NAMES[d]))
                 left.remove(pid)
@@ -181,13 +184,19 @@ _PAIR_A = np.array([a for a, _ in DIR_PAIRS])
 _PAIR_B = np.array([b for _, b in DIR_PAIRS])
 
 
-def gi_fast(G: np.ndarray, nodes) -> bool:
+def gi_fast(G: np.ndarray, nodes, pairs=None) -> bool:
     """Same answer as is_generalized_interlocking, for small graphs: all 15
     union graphs' closures at once with batched matrix products (the solver
-    calls this thousands of times; scipy's per-call overhead dominates there)."""
+    calls this thousands of times; scipy's per-call overhead dominates there).
+    `pairs`: the direction pairs tested when not the 15 (a planar puzzle's 6)."""
     nodes = np.asarray(list(nodes))
     if len(nodes) <= 1:
         return True
     sub = G[:, nodes][:, :, nodes]
-    U = sub[_PAIR_A] | sub[_PAIR_B]
+    pa, pb = (
+        (_PAIR_A, _PAIR_B)
+        if pairs is None
+        else (np.array([a for a, _ in pairs]), np.array([b for _, b in pairs]))
+    )
+    U = sub[pa] | sub[pb]
     return bool(_closure_all(U).all())

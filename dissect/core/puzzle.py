@@ -210,6 +210,9 @@ def from_dict(data) -> Puzzle:
     if not isinstance(forms_raw, list) or not forms_raw:
         _fail("forms", "must be a non-empty list")
     nforms = len(forms_raw)
+    motion = data.get("motion", "spatial")
+    if motion not in ("spatial", "planar"):
+        _fail("motion", f"is {motion!r}, expected 'spatial' or 'planar'")
 
     pieces: list[Piece] = []
     seen: set[int] = set()
@@ -252,6 +255,8 @@ def from_dict(data) -> Puzzle:
         names.add(name)
         dims_raw = _req(f, "dims", where)
         dims = _int_list(dims_raw, f"{where}.dims", n=3, min_value=1)
+        if motion == "planar" and dims[2] != 1:
+            _fail(f"{where}.dims", "a planar puzzle is one voxel thick (dims[2] = 1)")
         ncell = int(np.prod(dims))
         labels = _int_list(_req(f, "labels", where), f"{where}.labels", n=ncell, min_value=0)
         unknown = sorted(set(np.unique(labels).tolist()) - seen - {0})

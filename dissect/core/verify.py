@@ -20,7 +20,8 @@ from .blocking import (
     interlocking_key,
     removable,
 )
-from .grid import DIR_INDEX, boundary, is_connected
+from .grid import DIR_INDEX, is_connected
+from .planar import boundary_of, directions, is_planar, pairs
 from .puzzle import Puzzle
 
 
@@ -45,12 +46,12 @@ def _placement_errors(puzzle: Puzzle) -> list[str]:
     return errors
 
 
-def _appearance(form) -> dict:
+def _appearance(form, planar: bool = False) -> dict:
     if form.original is None:
         return {}
     orig = form.original
     final = form.labels > 0
-    bnd = boundary(orig)
+    bnd = boundary_of(orig, planar)
     inner = orig & ~bnd
     out = {
         "original_voxels": int(orig.sum()),
@@ -64,9 +65,14 @@ def _appearance(form) -> dict:
     return out
 
 
-def _sequence(form, present: list[int]) -> tuple[bool, str | None]:
+def _sequence(form, present: list[int], planar: bool = False) -> tuple[bool, str | None]:
     left = list(present)
     for j, step in enumerate(form.disassembly):
+        if planar and DIR_INDEX[step.direction] not in directions(True):
+            return (
+                False,
+                f"step {j + 1}: a planar piece moves along +-x or +-y, not {step.direction}",
+            )
         if step.piece not in left:
             return False, f"step {j + 1}: piece {step.piece} is not in the assembly"
         if not removable(form.labels, step.piece, DIR_INDEX[step.direction], left):
@@ -77,8 +83,11 @@ def _sequence(form, present: list[int]) -> tuple[bool, str | None]:
     return True, None
 
 
-def check_form(form, ids: list[int]) -> dict:
+def check_form(form, ids: list[int], planar: bool = False) -> dict:
+    """The rules of one form; `planar`: a planar puzzle's (shared/puzzle-format.md):
+    four directions, their 6 pairs, the in-plane boundary."""
     labels = form.labels
+    dirs = directions(planar)
     present = sorted(set(np.unique(labels).tolist()) - {0})
     out = {
         "name": form.name,
@@ -88,27 +97,27 @@ def check_form(form, ids: list[int]) -> dict:
     }
     out["disconnected_pieces"] = [p for p in present if not is_connected(labels == p)]
     G = blocking_graphs(labels, max(ids))
-    viol = gi_violations(G, present)
+    viol = gi_violations(G, present, pairs(planar))
     out["generalized_interlocking"] = not viol
     out["gi_violations"] = viol
-    free = free_directions(G, present)
+    free = free_directions(G, present, dirs)
     out["free_directions"] = {str(k): v for k, v in free.items()}
     out["movable_pieces"] = {str(k): v for k, v in free.items() if v}
-    key = interlocking_key(G, present)
+    key = interlocking_key(G, present, dirs)
     out["conventional_interlocking"] = {"interlocking": key is not None, "key": key}
-    out["recursive_interlocking"] = _recursive(form, G, present)
-    ok, err = _sequence(form, present)
+    out["recursive_interlocking"] = _recursive(form, G, present, dirs)
+    ok, err = _sequence(form, present, planar)
     out["sequence_valid"] = ok
     if err:
         out["sequence_error"] = err
-    order = greedy_disassembly(labels, present)
+    order = greedy_disassembly(labels, present, dirs)
     out["greedy_disassemblable"] = order is not None
     out["greedy_order"] = [{"piece": p, "direction": d} for p, d in order] if order else None
-    out.update(_appearance(form))
+    out.update(_appearance(form, planar))
     return out
 
 
-def _recursive(form, G: np.ndarray, present: list[int]) -> dict:
+def _recursive(form, G: np.ndarray, present: list[int], dirs=range(6)) -> dict:
     """Recursive interlocking (Song et al. 2012) along the form's disassembly
     list: every intermediate assembly of three or more pieces is interlocking
     with the piece removed next as its single key. The blocking graphs of a
@@ -117,7 +126,7 @@ def _recursive(form, G: np.ndarray, present: list[int]) -> dict:
     for j, step in enumerate(form.disassembly):
         if len(left) < 3:
             break
-        key = interlocking_key(G, left)
+        key = interlocking_key(G, left, dirs)
         if key != step.piece:
             return {
                 "interlocking": False,
@@ -143,7 +152,9 @@ def verify(puzzle: Puzzle) -> dict:
     errors = _placement_errors(puzzle)
     rep["dissection"] = not errors
     rep["errors"] = errors
-    rep["forms"] = [check_form(f, ids) for f in puzzle.forms]
+    planar = is_planar(puzzle)
+    rep["motion"] = "planar" if planar else "spatial"
+    rep["forms"] = [check_form(f, ids, planar) for f in puzzle.forms]
     reasons = list(errors)
     for fr in rep["forms"]:
         n = fr["name"]

@@ -10,12 +10,18 @@ from .state import Transform
 
 
 def candidate_transforms(
-    R0: np.ndarray, R1: np.ndarray, lo: int, per_rotation: int = 3, limit: int = 24
+    R0: np.ndarray,
+    R1: np.ndarray,
+    lo: int,
+    per_rotation: int = 3,
+    limit: int = 24,
+    rotations: np.ndarray = ROTATIONS,
 ) -> list[Transform]:
     """The alignments model 0 -> model 1 under which at least `lo` voxels of
     R0 land in R1: for each of the 24 rotations the `per_rotation` best
     translations (overlap counted for every translation at once by FFT
-    correlation), the `limit` best overall, largest overlap first."""
+    correlation), the `limit` best overall, largest overlap first. `rotations`:
+    those tried (a planar puzzle's 8: dissect.core.planar)."""
     from scipy.signal import correlate
 
     V0 = np.argwhere(R0)
@@ -23,7 +29,7 @@ def candidate_transforms(
         return []
     R1f = R1.astype(float)
     found = []
-    for r, rot in enumerate(ROTATIONS):
+    for r, rot in enumerate(rotations):
         P = V0 @ rot.T
         o = -P.min(0)
         P = P + o

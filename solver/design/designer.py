@@ -96,7 +96,15 @@ def design_models(
 ) -> DesignResult:
     """Design from two voxel models (solver.voxelize.VoxelModel)."""
     check_request(min(a.voxels, b.voxels), params.pieces)
-    inp = make_inputs(a.occupancy, b.occupancy, a.noticeability, b.noticeability, params.pieces)
+    planar = getattr(a, "planar", False)  # 2D inputs (solver.planar_input); both or neither
+    if planar and params.method != "plan":
+        raise InputError(
+            f"`method` {params.method}: planar (2D) puzzles are designed by the planned "
+            "design only (method plan)"
+        )
+    inp = make_inputs(
+        a.occupancy, b.occupancy, a.noticeability, b.noticeability, params.pieces, planar
+    )
     stats = Stats()
     timings = {}
     report = {
@@ -143,7 +151,7 @@ def design_models(
     t1 = time.perf_counter()
     rng = np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=(1,)))
     keep = None
-    if params.method == "plan" and params.plan.steady:
+    if params.method == "plan" and params.plan.steady and not planar:
         proto = Protocol()
         reference = steadiness.judge(state, voxel_size_mm, proto)
         if 0 in reference.failing:  # a steady form is never traded for fewer holes
@@ -175,6 +183,8 @@ def design_models(
     }
     meta.update(extra_meta or {})
     puzzle = to_puzzle(state, (a, b), voxel_size_mm, meta)
+    if planar:
+        puzzle.extra["motion"] = "planar"
     check = verify(puzzle)
     sizes = [p.size for p in puzzle.pieces]
     report.update(
@@ -199,7 +209,7 @@ def design_models(
         },
         verify={"valid": check["valid"], "reasons": check["reasons"][:10]},
     )
-    if params.method == "plan" and params.plan.steady:
+    if params.method == "plan" and params.plan.steady and not planar:
         report["steadiness"] = static_steadiness(puzzle, Protocol())
     if not check["valid"]:
         return DesignResult(

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dissect.core.grid import largest_component
+from dissect.core.grid import ROTATIONS, largest_component
 
 from .alignments import candidate_transforms
 from .state import Transform, gather
@@ -64,16 +64,25 @@ class Plan:
 
 
 def common_chunks(
-    occ0: np.ndarray, occ1: np.ndarray, lo: int, *, per_rotation: int = 2, limit: int = 48
+    occ0: np.ndarray,
+    occ1: np.ndarray,
+    lo: int,
+    *,
+    per_rotation: int = 2,
+    limit: int = 48,
+    rotations: np.ndarray = ROTATIONS,
 ) -> tuple[list[Chunk], np.ndarray, np.ndarray]:
     """Greedy largest common chunks of at least `lo` voxels; returns the chunks
-    (largest first) and the voxels of each model left in no chunk."""
+    (largest first) and the voxels of each model left in no chunk. `rotations`:
+    the alignments' rotations (a planar puzzle's 8)."""
     r0, r1 = occ0.astype(bool).copy(), occ1.astype(bool).copy()
     chunks: list[Chunk] = []
     while True:
         best, best_t, best_n = None, None, 0
         v0 = np.argwhere(r0)
-        for T in candidate_transforms(r0, r1, lo, per_rotation=per_rotation, limit=limit):
+        for T in candidate_transforms(
+            r0, r1, lo, per_rotation=per_rotation, limit=limit, rotations=rotations
+        ):
             hit = gather(r1, T.fwd(v0), False)
             if int(hit.sum()) <= best_n:  # the component cannot beat the best
                 continue
@@ -133,10 +142,16 @@ def spread_seeds(mask: np.ndarray, k: int, rng: np.random.Generator, iterations:
 
 
 def make_plan(
-    occ0: np.ndarray, occ1: np.ndarray, m: int, lo: int, rng: np.random.Generator
+    occ0: np.ndarray,
+    occ1: np.ndarray,
+    m: int,
+    lo: int,
+    rng: np.random.Generator,
+    rotations: np.ndarray = ROTATIONS,
 ) -> Plan:
-    """The plan of the module docstring for m pieces of at least `lo` voxels."""
-    chunks, left0, left1 = common_chunks(occ0, occ1, lo)
+    """The plan of the module docstring for m pieces of at least `lo` voxels
+    (`rotations`: the chunks' rotations, a planar puzzle's 8)."""
+    chunks, left0, left1 = common_chunks(occ0, occ1, lo, rotations=rotations)
     counts = share_pieces([c.size for c in chunks], m)
     seeds = []
     for ci, (chunk, k) in enumerate(zip(chunks, counts)):

@@ -37,7 +37,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from dissect.core.blocking import DIR_PAIRS
 from dissect.core.grid import DIR_VECTORS, FACE6, ROTATIONS
 from dissect.core.progress import SearchProgress
 from dissect.solver.sat import CHUNK_CONFLICTS, SOLVER, ClauseBuilder
@@ -73,13 +72,15 @@ def ball(occ: np.ndarray, seed, radius: int) -> np.ndarray:
     return dist
 
 
-def seed_rotations(pair: SeedPair, d0: np.ndarray, d1: np.ndarray, count: int) -> list[Transform]:
-    """Rotations about the seed pair: the plan's own first, then the others by how
-    many voxels of the model-0 ball land in the model-1 ball."""
+def seed_rotations(
+    pair: SeedPair, d0: np.ndarray, d1: np.ndarray, count: int, pool: np.ndarray = ROTATIONS
+) -> list[Transform]:
+    """Rotations (of `pool`) about the seed pair: the plan's own first, then the
+    others by how many voxels of the model-0 ball land in the model-1 ball."""
     s0, s1 = np.asarray(pair.voxel0), np.asarray(pair.voxel1)
     inside = np.argwhere(d0 >= 0)
     ranked = []
-    for r, R in enumerate(ROTATIONS):
+    for r, R in enumerate(pool):
         T = Transform(R.astype(np.int64), (s1 - R @ s0).astype(np.int64))
         hits = int(gather(d1 >= 0, T.fwd(inside), False).sum())
         ranked.append((not np.array_equal(R, pair.transform.rot), -hits, r, T))
@@ -88,11 +89,14 @@ def seed_rotations(pair: SeedPair, d0: np.ndarray, d1: np.ndarray, count: int) -
 
 
 class PlanFormula(ClauseBuilder):
-    """The formula of the module docstring."""
+    """The formula of the module docstring; `planar` (dissect.core.planar): one voxel
+    thick, +-x +-y only, their 6 pairs, 8 rotations (no static climb: it judges standing forms)."""
 
-    def __init__(
-        self, occ, notice, pairs: list[SeedPair], radius: int, rotations: int, lo: int, hi: int
-    ):
+    def __init__(self, occ, notice, pairs: list[SeedPair], radius, rotations, lo, hi, planar=False):
+        from dissect.core import planar as plane
+
+        self.dirs, self.pairs = plane.directions(planar), plane.pairs(planar)
+        self.pool = plane.rotations(planar)
         self.top = 0
         self.clauses = []
         self.occ = tuple(np.asarray(o, bool) for o in occ)
@@ -132,7 +136,7 @@ class PlanFormula(ClauseBuilder):
             for v, lit in zip(ids.tolist(), lits.tolist()):
                 self.lit[f][j][v] = lit
                 self.cand[f][v].append((j, lit))
-        Ts = seed_rotations(pair, d[0], d[1], rotations)
+        Ts = seed_rotations(pair, d[0], d[1], rotations, self.pool)
         tv = self.new(len(Ts))
         self.add(tv)
         for a in range(len(tv)):
@@ -197,6 +201,8 @@ class PlanFormula(ClauseBuilder):
         D = self.new(m * 7).reshape(m, 7)  # a direction, or column 6: the piece that stays
         for j in range(m):
             self.add(D[j])
+            for d in set(range(6)) - set(self.dirs):  # a planar piece never leaves along z
+                self.add([-D[j, d]])
             for a in range(7):
                 for b in range(a + 1, 7):
                     self.add([-D[j, a], -D[j, b]])
@@ -228,7 +234,7 @@ class PlanFormula(ClauseBuilder):
         for v in range(len(vox)):
             if not cand[v]:
                 continue
-            for d in range(6):
+            for d in self.dirs:
                 ray = vox[v] + steps * DIR_VECTORS[d]
                 ray = ray[np.all((ray >= 0) & (ray < dims), axis=1)]
                 ahead = idx[tuple(ray.T)]
@@ -267,7 +273,7 @@ class PlanFormula(ClauseBuilder):
             key = (a, b) if d % 2 == 0 else (b, a)
             return E[d // 2].get(key, False)
 
-        for d1, d2 in DIR_PAIRS:
+        for d1, d2 in self.pairs:
             U = {}
             for a in range(m):
                 for b in range(m):
@@ -572,6 +578,7 @@ def design(
     progress(depth, PlanProgress) follows the phases and the work. voxel_mm:
     the printed voxel edge, which the static check of the improvement steps
     needs (a fit holds a piece by area, against its volume)."""
+    from dissect.core.planar import rotations
     from dissect.core.protocol import Protocol
 
     from . import steadiness
@@ -580,7 +587,7 @@ def design(
 
     pp = params.plan
     steady = None
-    if pp.steady:
+    if pp.steady and not inp.planar:
         proto = Protocol()
         steady = Steadiness(
             judge=lambda state, ref=None: steadiness.judge(state, voxel_mm, proto, ref),
@@ -604,7 +611,7 @@ def design(
     for attempt in range(pp.plans):
         t0 = time.perf_counter()
         rng = np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=(3, attempt)))
-        plan = make_plan(inp.occ[0], inp.occ[1], inp.m, lo, rng)
+        plan = make_plan(inp.occ[0], inp.occ[1], inp.m, lo, rng, rotations(inp.planar))
         row = {
             "attempt": attempt + 1,
             "ball_radius_voxels": radius + attempt,
@@ -624,7 +631,8 @@ def design(
         tell(0, f"plan {attempt + 1}: {len(plan.chunks)} common chunks, building the formula")
         stats = SolveStats()
         t1 = time.perf_counter()
-        f = PlanFormula(inp.occ, inp.notice, plan.seeds, radius + attempt, pp.rotations, lo, hi)
+        r = radius + attempt
+        f = PlanFormula(inp.occ, inp.notice, plan.seeds, r, pp.rotations, lo, hi, inp.planar)
         stats.variables, stats.clauses = f.top, len(f.clauses)
         stats.build_s = time.perf_counter() - t1
         tell(0, f"plan {attempt + 1}: solving ({stats.clauses} clauses)")

@@ -27,6 +27,7 @@ import numpy as np
 
 from dissect.core.blocking import blocking_graphs, gi_fast
 from dissect.core.grid import DIR_VECTORS, ahead, is_connected
+from dissect.core.planar import PLANAR_PAIRS
 
 from .params import PostParams
 from .state import DELETED, EMPTY, Inputs, State
@@ -74,6 +75,7 @@ class FormChecks:
         self.m = len(state.pieces)
         self.ids = [p.id for p in state.pieces]
         self.steps = [state.steps(k) for k in (0, 1)]  # disassembly per form, last stays
+        self.pairs = PLANAR_PAIRS if inp.planar else None  # None: the 15 pairs
 
     def ok(self, state: State, touched: set[int]) -> bool:
         M = self.inp.M
@@ -85,7 +87,7 @@ class FormChecks:
                 if n < self.size_m[0] * M or n > self.size_m[1] * M or not is_connected(mask):
                     return False
             g = np.where(lab > 0, lab, 0)
-            if not gi_fast(blocking_graphs(g, self.m), range(1, self.m + 1)):
+            if not gi_fast(blocking_graphs(g, self.m), range(1, self.m + 1), self.pairs):
                 return False
             present = np.isin(g, self.ids)
             for pid, d in self.steps[k]:

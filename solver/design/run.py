@@ -12,6 +12,7 @@ from dissect.core.io import write_json_atomic
 from dissect.core.progress import Progress, ProgressBar, warn
 from dissect.render.preview import form_image
 from dissect.solver.outputs import write_run
+from dissect.solver.planar_input import check_pair, rasterize_pair
 from dissect.solver.voxelize import form_names, voxelize_pair
 
 from .designer import DesignResult, check_request, design_models
@@ -43,6 +44,8 @@ def run_design(
     (design.portfolio). `voxelized`: the (a, b, vparams) of voxelize_pair when
     the caller has them (the meshes are then not read)."""
     check_values(voxel_size_mm=voxel_size_mm, time_limit_s=params.time_limit_s)
+    if voxelized is None and check_pair(mesh_a, mesh_b):  # 2D inputs: a planar puzzle
+        voxelized = rasterize_pair(mesh_a, mesh_b, resolution)
     a, b, vparams = voxelized or voxelize_pair(
         mesh_a, mesh_b, resolution, up_a=up_a, up_b=up_b, names=tuple(form_names(mesh_a, mesh_b))
     )

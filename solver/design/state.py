@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from dissect.core.grid import DIR_VECTORS, boundary, rotate_direction
+from dissect.core.grid import DIR_VECTORS, rotate_direction
 
 EMPTY = -1
 DELETED = -2
@@ -68,11 +68,15 @@ class Inputs:
     M: float  # desired voxels per piece
     diag: tuple[float, float]  # bounding-box diagonals (voxels)
     boundary: tuple[np.ndarray, np.ndarray]  # boundary voxels of the originals
+    planar: bool = False  # a planar puzzle (dissect.core.planar): 4 directions, 8 rotations
 
 
-def make_inputs(occ0, occ1, notice0, notice1, m: int) -> Inputs:
+def make_inputs(occ0, occ1, notice0, notice1, m: int, planar: bool = False) -> Inputs:
     """The Inputs of a design of `m` pieces from two occupancy grids and their
-    noticeability N(v) (section 5.1); M is model 0's voxels per piece."""
+    noticeability N(v) (section 5.1); M is model 0's voxels per piece. `planar`:
+    one voxel thick grids of a planar puzzle (boundary in the plane)."""
+    from dissect.core.planar import boundary_of
+
     occ = (occ0.astype(bool), occ1.astype(bool))
     M = float(occ[0].sum()) / m
     diag = tuple(float(np.linalg.norm(o.shape)) for o in occ)
@@ -82,7 +86,8 @@ def make_inputs(occ0, occ1, notice0, notice1, m: int) -> Inputs:
         m,
         M,
         diag,
-        (boundary(occ[0]), boundary(occ[1])),
+        (boundary_of(occ[0], planar), boundary_of(occ[1], planar)),
+        planar,
     )
 
 
