@@ -110,7 +110,7 @@ def render_frames(model: FormModel, spec: TestSpec, frames: list, caption: str =
         span = float(np.linalg.norm(ext))
         ground = (
             "table"
-            if spec.kind == "shake-table"
+            if spec.kind in ("shake-table", "tilt-table")
             else ("floor" if spec.kind.startswith("drop") else None)
         )
         gid = None

@@ -220,6 +220,10 @@ def run_drop(
 
 
 def run(model: FormModel, spec: TestSpec, dt: float | None = None, record: bool = False) -> Outcome:
+    if spec.kind == "tilt-table":  # a planar puzzle's test (sim/planar.py)
+        from .planar import run_tilt
+
+        return run_tilt(model, spec, dt, record)
     if spec.kind.startswith("shake"):
         return run_shake(model, spec, dt, record)
     return run_drop(model, spec, dt, record)

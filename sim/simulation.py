@@ -12,9 +12,11 @@ from __future__ import annotations
 
 from dissect.core.errors import InputError
 from dissect.core.hold import hold_g, weakest_sets
+from dissect.core.planar import is_planar
 from dissect.core.progress import Progress
 from dissect.core.puzzle import Puzzle
 
+from . import planar as planar_tests
 from . import scenarios
 from .loads import static_report
 from .model import build_form
@@ -124,7 +126,11 @@ def simulate(
     checks = tuple(checks)
     idx, tests = check_request(puzzle, forms, tests, checks)
     dynamic = "dynamic" in checks
-    specs = scenarios.test_specs(tests, params.drops, int(seed)) if dynamic else []
+    planar = is_planar(puzzle)  # on a table, shaken in the plane and tilted (sim/planar.py)
+    if planar:
+        specs = planar_tests.test_specs(tests) if dynamic else []
+    else:
+        specs = scenarios.test_specs(tests, params.drops, int(seed)) if dynamic else []
     total = len(idx) * (len(specs) + ("static" in checks))
     done = 0
     report_forms = []
@@ -151,7 +157,7 @@ def simulate(
             )
         static = None
         if "static" in checks:
-            static = static_report(model, tests)
+            static = (planar_tests.static_report if planar else static_report)(model, tests)
             done += 1
             if progress:
                 progress(done, total, f"{model.name} static check")
@@ -191,6 +197,9 @@ def simulate(
         "forms": report_forms,
         "parameters": _parameters(params, puzzle, voxel_size_mm, seed, tests),
     }
+    if planar:
+        report["motion"] = "planar"
+        report["parameters"]["tilt_deg"] = planar_tests.TILT_DEG
     if out_dir is not None:
         from pathlib import Path
 
