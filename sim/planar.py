@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from dissect.core.planar import TILT_DEG
 from dissect.core.protocol import static_loads
 from dissect.core.statics import Load, check
 
@@ -35,7 +36,6 @@ from .model import FormModel
 from .scenarios import CHECK_EVERY, PRE_S, Outcome, TestSpec, _Run, corners, placement
 from .world import G_MM_S2, World
 
-TILT_DEG = 30.0  # beyond the friction angle: the form slides, its pieces must stay together
 TILT_RAMP_S = 0.5
 TILT_HOLD_S = 1.0
 DOWNHILL = {"+x": (1.0, 0.0), "-x": (-1.0, 0.0), "+y": (0.0, 1.0), "-y": (0.0, -1.0)}

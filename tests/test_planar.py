@@ -126,12 +126,27 @@ def test_mixing_2d_and_3d_inputs_is_refused(tmp_path):
 def test_design_square_and_rectangle(tmp_path):
     """square:6 and rect:9x4 (36 cells each), 4 pieces: a planar puzzle.json that
     `dissect verify` accepts with the planar rules, every step in the plane, every
-    piece the same tile in both forms (turned, perhaps flipped over)."""
+    piece the same tile in both forms (turned, perhaps flipped over), and every
+    group that can slide in the plane held by its fit (design.planar_steady)."""
+    from dissect.solver.design import design
+    from dissect.solver.design.params import Params
+
     out = tmp_path / "sr"
-    code, _, err = run(
-        "design", "square:6", "rect:9x4", "--pieces", 4, "--seed", 1, "--quiet", "-o", out
+    params = Params.default(pieces=4, seed=2, time_limit_s=120).but(lns_steps=20)
+    res = design(
+        "square:6",
+        "rect:9x4",
+        params,
+        resolution=16,
+        up_a="z",
+        up_b="z",
+        voxel_size_mm=8.0,
+        out_dir=out,
+        quiet=True,
     )
-    assert code == 0, err
+    assert res.puzzle is not None, res.failure
+    hold = res.report["planar_hold"]
+    assert hold["deficit"] == 0 and min(hold["weakest_fit_g"]) >= 0.5
     pz = load(out / "puzzle.json")
     assert pz.extra.get("motion") == "planar"
     rep = verify(pz)

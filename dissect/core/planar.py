@@ -21,6 +21,9 @@ PLANAR = "planar"
 SPATIAL = "spatial"
 MOTIONS = (SPATIAL, PLANAR)
 
+# the tilt of the planar tests (sim/planar.py) and of the designer's hold (solver
+# design.planar_steady): beyond the friction angle, so the form slides
+TILT_DEG = 30.0
 PLANAR_DIRS = (0, 1, 2, 3)  # +x -x +y -y (grid.DIR_NAMES)
 PLANAR_PAIRS = [(a, b) for a, b in DIR_PAIRS if a in PLANAR_DIRS and b in PLANAR_DIRS]
 # the 8 proper rotations taking z to +-z: 4 turns about z, 4 after a flip

@@ -18,7 +18,7 @@ from dissect.core.protocol import Protocol
 from dissect.core.puzzle import Form, Piece, Placement, Puzzle, Step
 from dissect.core.verify import verify
 
-from . import planned, steadiness
+from . import planar_steady, planned, steadiness
 from .params import Params
 from .postprocess import postprocess
 from .search import search
@@ -151,13 +151,14 @@ def design_models(
     t1 = time.perf_counter()
     rng = np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=(1,)))
     keep = None
-    if params.method == "plan" and params.plan.steady and not planar:
+    if params.method == "plan" and params.plan.steady:
         proto = Protocol()
-        reference = steadiness.judge(state, voxel_size_mm, proto)
+        judge = planar_steady.judge if planar else steadiness.judge
+        reference = judge(state, voxel_size_mm, proto)
         if 0 in reference.failing:  # a steady form is never traded for fewer holes
 
             def keep(trial, reference=reference):
-                j = steadiness.judge(trial, voxel_size_mm, proto, reference)
+                j = judge(trial, voxel_size_mm, proto, reference)
                 return j is not None and j.keeps(reference)
 
     # post-processing shares the run's time limit (judging each voxel it adds
@@ -209,7 +210,9 @@ def design_models(
         },
         verify={"valid": check["valid"], "reasons": check["reasons"][:10]},
     )
-    if params.method == "plan" and params.plan.steady and not planar:
+    if params.method == "plan" and params.plan.steady and planar:
+        report["planar_hold"] = planar_steady.judge(state, voxel_size_mm, Protocol()).to_dict()
+    elif params.method == "plan" and params.plan.steady:
         report["steadiness"] = static_steadiness(puzzle, Protocol())
     if not check["valid"]:
         return DesignResult(

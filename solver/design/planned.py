@@ -587,7 +587,11 @@ def design(
 
     pp = params.plan
     steady = None
-    if pp.steady and not inp.planar:
+    if pp.steady and inp.planar:  # the fit's hold in the plane (design.planar_steady)
+        from .planar_steady import steadiness as planar_steadiness
+
+        steady = planar_steadiness(voxel_mm, pp.steady_slack)
+    elif pp.steady:
         proto = Protocol()
         steady = Steadiness(
             judge=lambda state, ref=None: steadiness.judge(state, voxel_mm, proto, ref),
