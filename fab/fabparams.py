@@ -33,6 +33,10 @@ class FabParams:
     slicer_config: str | None = (
         None  # the user's own PrusaSlicer .ini (None: made from the profile)
     )
+    # a planar puzzle's laser-cut sheets (fab.lasercut): the sheet and the beam's kerf
+    sheet_width_mm: float = param(600.0, lo=20, hi=5000, unit="mm")
+    sheet_height_mm: float = param(400.0, lo=20, hi=5000, unit="mm")
+    kerf_mm: float = param(0.15, lo=0, hi=2, unit="mm")
 
     def __post_init__(self):
         check(self)

@@ -24,6 +24,7 @@ import numpy as np
 
 from dissect.core.errors import InputError, RunFailure
 from dissect.core.io import check_output_dir, replaced_dir, write_bytes_atomic, write_json_atomic
+from dissect.core.planar import is_planar
 from dissect.core.progress import Progress, warn
 from dissect.core.puzzle import Puzzle, load
 
@@ -37,6 +38,7 @@ from .labels import (
     engrave,
     up_direction,
 )
+from .lasercut import LaserSettings, write_sheets
 from .solid import SolidMesh, from_manifold, inset_solid, to_manifold
 
 GAP_TOLERANCE_MM = 1e-3  # the clearance check allows 1 micrometre
@@ -384,6 +386,16 @@ def fabricate(
             slicer_config=slicer_config,
             form_files=form_files,
         )
+        if is_planar(puzzle):  # tiles: also an SVG cut file per sheet (fab.lasercut)
+            laser = LaserSettings(
+                params.sheet_width_mm,
+                params.sheet_height_mm,
+                params.kerf_mm,
+                c,
+                s,
+                labels=fs.labels,
+            )
+            manifest["laser"] = write_sheets(puzzle.pieces, laser, tmp / "laser")
         write_json_atomic(tmp / "manifest.json", manifest)
         step("outputs written")
     return manifest

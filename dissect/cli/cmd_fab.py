@@ -63,6 +63,26 @@ def configure(p):
         metavar="MM",
         help="engraving depth of the piece ids in mm",
     )
+    for name, flag, what in (
+        ("sheet_width_mm", "--sheet-width", "width"),
+        ("sheet_height_mm", "--sheet-height", "height"),
+    ):
+        opt.field_option(
+            p,
+            FabParams,
+            name,
+            flag,
+            metavar="MM",
+            help=f"a planar puzzle's laser-cut sheet: its {what} in mm (DIR/laser/sheet_K.svg)",
+        )
+    opt.field_option(
+        p,
+        FabParams,
+        "kerf_mm",
+        "--kerf",
+        metavar="MM",
+        help="a planar puzzle's laser kerf in mm: the cut paths run half of it outside each tile",
+    )
     p.add_argument(
         "--slicer-config",
         default=None,
