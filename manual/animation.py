@@ -21,9 +21,11 @@ from dissect.render.draw import piece_color
 
 from .scene import (
     DEFAULT_CAMERA,
+    TOP,
     Faces,
     bold_font,
     clear_shift,
+    flat,
     gap_voxels,
     paint,
     piece_faces,
@@ -90,8 +92,11 @@ def write_gif(
     frames: list[Image.Image] = []
     durations: list[int] = []
 
+    # a planar puzzle's film is seen from above, as its pages are
+    camera = TOP if all(flat(f.labels) for f in puzzle.forms) else DEFAULT_CAMERA
+
     def frame(faces: Faces, text: str, ms: int):
-        img, _ = paint(faces, colors, DEFAULT_CAMERA, bounds, size, supersample=2)
+        img, _ = paint(faces, colors, camera, bounds, size, supersample=2)
         # Flat-shaded faces need no dithering; the fast octree keeps a
         # 400-frame film to a few seconds (median cut is ten times slower).
         frames.append(

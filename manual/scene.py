@@ -50,10 +50,20 @@ AZIMUTHS = (35.0, 125.0, 215.0, 305.0)
 CANDIDATES = tuple(Camera(a, e) for e in (ABOVE, BELOW) for a in AZIMUTHS)
 DEFAULT_CAMERA = CANDIDATES[0]
 _SIDES = {35.0: "front-left", 125.0: "back-left", 215.0: "back-right", 305.0: "front-right"}
+# A planar puzzle's form (one voxel thick, its tiles lying on a table) is seen from
+# straight above, front (-y) at the bottom of the page: the same pages, from above.
+TOP = Camera(0.0, 89.9)
+
+
+def flat(labels) -> bool:
+    """A form one voxel thick (a planar puzzle's): drawn from above (TOP)."""
+    return np.asarray(labels).shape[2] == 1
 
 
 def view_name(camera: Camera) -> str:
     """Where the picture is seen from, in words ('front' is the -y side, 'left' -x)."""
+    if camera == TOP:
+        return "above"
     side = _SIDES.get(float(camera.azimuth), f"azimuth {camera.azimuth:g} deg")
     return f"{side}, {'above' if camera.elevation >= 0 else 'below'}"
 
@@ -390,7 +400,8 @@ def shoot_move(
         bounds = union_bounds(form_box, (np.min(seg, 0), np.max(seg, 0)))
 
     best, best_score, best_mask, scores = None, -1.0, None, {}
-    for cam in CANDIDATES:
+    in_plane = move.removal in ("+x", "-x", "+y", "-y")
+    for cam in (TOP,) if flat(labels) and in_plane else CANDIDATES:
         pview = View(cam, bounds[0], bounds[1], probe_size)
         vis_px, vis_faces, mask = _visible(pview, rest, moving)
         if move.kind != "insert":
@@ -447,7 +458,8 @@ def shoot_move(
 def render_form(
     labels: np.ndarray, size=(700, 560), camera: Camera = DEFAULT_CAMERA, supersample: int = 2
 ) -> Image.Image:
-    """An assembled form, every piece in its own colour."""
+    """An assembled form, every piece in its own colour (a flat one from above)."""
+    camera = TOP if flat(labels) else camera
     ids = [int(v) for v in np.unique(labels) if v > 0]
     img, _ = paint(
         Faces.of(labels),
@@ -475,7 +487,8 @@ def common_scale(
     fits = []
     for vox in pieces_voxels:
         ext = np.asarray(vox).max(0) - np.asarray(vox).min(0) + 1
-        fits.append(View(camera, np.zeros(3), ext.astype(float), size, margin).scale)
+        cam = TOP if ext[2] == 1 else camera
+        fits.append(View(cam, np.zeros(3), ext.astype(float), size, margin).scale)
     return min(fits)
 
 
@@ -490,6 +503,7 @@ def render_piece(
     """One piece alone, centred; `scale` (pixels per voxel, see common_scale)
     keeps all parts at one scale."""
     grid = _piece_grid(voxels, pid)
+    camera = TOP if flat(grid) else camera
     img, _ = paint(
         Faces.of(grid),
         {pid: piece_color(pid)},

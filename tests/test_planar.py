@@ -164,3 +164,25 @@ def test_design_square_and_rectangle(tmp_path):
         assert r.returncode == 0, r.stdout.decode()[-500:]
     holes = [f["deleted_boundary"] for f in rep["forms"]]
     assert holes == [int((planar_boundary(f.original) & (f.labels == 0)).sum()) for f in pz.forms]
+
+
+def _u_and_plug():
+    """A U tile and the plug in its notch (3 x 2 cells): the plug leaves along +y only."""
+    g = np.array([[1, 1], [1, 2], [1, 1]], np.int32)[:, :, None]
+    pz = from_label_grids([g, g], ["u", "u2"], voxel_size_mm=10.0, disassembly=[[(2, "+y")]] * 2)
+    pz.extra["motion"] = "planar"
+    return pz
+
+
+def test_the_manual_shows_a_planar_puzzle_from_above(tmp_path):
+    from dissect.manual.scene import TOP, render_form
+    from dissect.manual.writer import write_manual
+
+    pz = _u_and_plug()
+    assert verify(pz)["valid"]
+    write_manual(pz, tmp_path / "m")
+    doc = json.loads((tmp_path / "m" / "manual.json").read_text())
+    steps = [s for sec in doc["sections"] for s in sec["steps"] if s["removal"]]
+    assert steps and all(s["view"] == "above" and s["camera"]["elevation"] > 89 for s in steps)
+    img = np.asarray(render_form(pz.forms[0].labels).convert("L"))
+    assert TOP.elevation > 89 and (img < 250).any()
