@@ -176,7 +176,7 @@ def simulate(
                 "clamped_groups": fit["clamped_groups"],
                 "clamped_area_faces": _round(fit["clamped_area_faces"], 2),
             },
-            "hold": hold_report(model.labels, model.voxel_mm, params),
+            "hold": hold_report(model.labels, model.voxel_mm, params, planar),
             "failures": [failure_line(r) for r in records if not r["pass"]]
             + (
                 [static_failure_line(t) for t in static["tests"] if not t["pass"]] if static else []
@@ -228,12 +228,13 @@ def static_failure_line(t: dict) -> str:
     )
 
 
-def hold_report(labels, voxel_mm: float, params: SimParams) -> dict | None:
+def hold_report(labels, voxel_mm: float, params: SimParams, planar: bool = False) -> dict | None:
     """The weakest movable set of a form's label grid and what its snug fit
     holds it with (dissect.core.hold; the held piece is the largest, by the rule
     of FormModel.largest and the shake test). None when no set of pieces can
-    slide without the held piece."""
-    ws = weakest_sets(labels)
+    slide without the held piece. `planar`: sets sliding in the plane only (the
+    tiles lie on the table)."""
+    ws = [w for w in weakest_sets(labels) if not planar or w.direction[1] in "xy"]
     if not ws:
         return None
     w = ws[0]

@@ -186,3 +186,24 @@ def test_the_manual_shows_a_planar_puzzle_from_above(tmp_path):
     assert steps and all(s["view"] == "above" and s["camera"]["elevation"] > 89 for s in steps)
     img = np.asarray(render_form(pz.forms[0].labels).convert("L"))
     assert TOP.elevation > 89 and (img < 250).any()
+
+
+def test_build_summary_of_a_planar_puzzle_counts_tilts_and_inner_holes():
+    from types import SimpleNamespace
+
+    from dissect.cli.cmd_build import summary
+
+    pz = _u_and_plug()
+    tests = [
+        {"test": n, "pass": True} for n in ("shake-table-x", "shake-table-y", "tilt-+x", "tilt--x")
+    ]
+    sim = {
+        "motion": "planar",
+        "forms": [{"name": "u", "steady": True, "tests": tests, "static": {"tests": tests[:3]}}],
+    }
+    af = {"deleted_boundary": 1, "boundary_voxels": 6, "deleted_internal": 2}
+    report = {"appearance": [{"form": "u", "after_postprocess": af}]}
+    text = summary(SimpleNamespace(puzzle=pz, report=report, sim=sim, manifest=None, seconds={}))
+    assert "tilt" in text and "blanket" not in text
+    row = next(line for line in text.splitlines() if line.startswith("u "))
+    assert "2/2    2/2" in row and "3/3" in row and "2 deleted" in row

@@ -61,9 +61,12 @@ def summary(res) -> str:
             f"pieces          {len(p.pieces)} (voxels per piece {min(sizes)}..{max(sizes)}, "
             f"voxel {p.voxel_size_mm:g} mm)"
         )
+    planar = p is not None and p.extra.get("motion") == "planar"
     if res.report and "appearance" in res.report:
         lines.append(
-            "form            deleted boundary voxels   steady  shake  blanket  hard floor  static"
+            "form            deleted boundary cells    steady  shake  tilt   static  inside"
+            if planar  # on a table: shaken and tilted
+            else "form            deleted boundary voxels   steady  shake  blanket  hard floor  static"
         )
         steady = {f["name"]: f for f in (res.sim or {}).get("forms", [])}
 
@@ -76,7 +79,15 @@ def summary(res) -> str:
             pct = 100 * af["deleted_boundary"] / max(1, af["boundary_voxels"])
             s = steady.get(a["form"])
             st = "-"
-            if s:
+            if s and planar:
+                static = s.get("static")
+                st = (
+                    f"{'yes' if s['steady'] else 'NO':6s}  {passed(s['tests'], 'shake'):5s}  "
+                    f"{passed(s['tests'], 'tilt'):5s}  "
+                    + f"{passed(static['tests'], '') if static else '-':6s}  "
+                    + f"{af['deleted_internal']} deleted"
+                )
+            elif s:
                 static = s.get("static")
                 st = (
                     f"{'yes' if s['steady'] else 'NO':6s}  {passed(s['tests'], 'shake'):5s}  "
@@ -87,7 +98,13 @@ def summary(res) -> str:
                 f"{a['form']:15s} {af['deleted_boundary']:4d} of {af['boundary_voxels']:<5d} "
                 f"({pct:4.1f} %)      {st}"
             )
-        if res.sim and not res.sim.get("strict"):
+        if res.sim and planar:
+            lines.append(
+                "                (steady = every shake and tilt of the table in the simulation and "
+                "every load of the static check; inside: cells deleted off the outline, holes "
+                "through a tile: docs/planar.md)"
+            )
+        elif res.sim and not res.sim.get("strict"):
             lines.append(
                 "                (steady = every shake and blanket drop of the simulation and every "
                 "load of the static check; hard-floor drops are reported; `dissect sim --strict` "

@@ -10,6 +10,13 @@ from dissect.core.puzzle import Puzzle
 
 from .draw import Camera, piece_color, render, side_by_side, text_font
 
+# a form one voxel thick (a planar puzzle's tiles on a table) is seen from above
+FROM_ABOVE = Camera(0.0, 89.9)
+
+
+def _camera(shape) -> Camera:
+    return FROM_ABOVE if shape[2] == 1 else Camera()
+
 
 def form_image(
     labels: np.ndarray, size=(520, 440), camera: Camera | None = None, grey_label: int | None = None
@@ -17,7 +24,7 @@ def form_image(
     colors = {int(v): piece_color(int(v)) for v in np.unique(labels) if v > 0}
     if grey_label is not None and grey_label in colors:
         colors[grey_label] = (175, 175, 175)
-    return render(labels, colors, camera or Camera(), size)
+    return render(labels, colors, camera or _camera(labels.shape), size)
 
 
 def pieces_image(puzzle: Puzzle, cell=(170, 150), columns: int = 6) -> Image.Image:
@@ -28,10 +35,12 @@ def pieces_image(puzzle: Puzzle, cell=(170, 150), columns: int = 6) -> Image.Ima
     draw = ImageDraw.Draw(out)
     font = text_font(14)
     span = max(int(p.voxels.max()) + 1 for p in puzzle.pieces)
+    flat = all(int(p.voxels[:, 2].max()) == 0 for p in puzzle.pieces)
+    dims = (span, span, 1 if flat else span)
     for i, p in enumerate(puzzle.pieces):
-        g = np.zeros((span, span, span), np.int32)
+        g = np.zeros(dims, np.int32)
         g[tuple(p.voxels.T)] = p.id
-        img = render(g, {p.id: piece_color(p.id)}, Camera(), cell, bounds=((0, 0, 0), (span,) * 3))
+        img = render(g, {p.id: piece_color(p.id)}, _camera(dims), cell, bounds=((0, 0, 0), dims))
         x, y = (i % columns) * cell[0], (i // columns) * cell[1]
         out.paste(img, (x, y))
         draw.text((x + 6, y + 4), f"{p.id}  ({p.size})", fill=(30, 30, 30), font=font)
