@@ -443,6 +443,13 @@ def _unique(names: list[str]) -> list[str]:
 def check_pair(spec_a, spec_b) -> bool:
     """True when both inputs are 2D, False when both are meshes; InputError when mixed."""
     pa, pb = is_planar_input(spec_a), is_planar_input(spec_b)
+    for spec, planar in ((spec_a, pa), (spec_b, pb)):
+        t = str(spec).strip()
+        if not planar and ":" in t and not Path(t).exists() and (pa or pb):
+            raise InputError(
+                f"unknown primitive {t.split(':', 1)[0]!r} in {t!r}; use square:N, rect:WxH "
+                "or disk:N, or an SVG, PNG or JPEG file"
+            )
     if pa != pb:
         two, three = (spec_a, spec_b) if pa else (spec_b, spec_a)
         raise InputError(

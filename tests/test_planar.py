@@ -121,6 +121,10 @@ def test_mixing_2d_and_3d_inputs_is_refused(tmp_path):
         "design", "square:4", "rect:8x2", "--pieces", 2, "--method", "paper", "-o", tmp_path / "p"
     )
     assert code == 2 and "planar" in err
+    code, _, err = run("design", "hexagon:3", "square:3", "--pieces", 2, "-o", tmp_path / "h")
+    assert code == 2 and "unknown primitive 'hexagon'" in err
+    code, _, err = run("design", "square:4", "rect:9x9", "--pieces", 2, "-o", tmp_path / "c")
+    assert code == 2 and "differ" in err
 
 
 def test_design_square_and_rectangle(tmp_path):

@@ -54,8 +54,15 @@ def add_meshes(p):
     """The two positional meshes of `design` and `build`."""
     from dissect.cli.options import positional
 
-    positional(p, "mesh_a", "mesh file name", "first model (OBJ, STL, PLY, OFF, GLB)", "MESH_A")
-    positional(p, "mesh_b", "mesh file name", "second model", "MESH_B")
+    positional(
+        p,
+        "mesh_a",
+        "mesh file name",
+        "first model (OBJ, STL, PLY, OFF, GLB); or a 2D shape for a planar puzzle (SVG, PNG, "
+        "JPEG, square:N, rect:WxH, disk:N; docs/planar.md)",
+        "MESH_A",
+    )
+    positional(p, "mesh_b", "mesh file name", "second model (2D if the first is)", "MESH_B")
 
 
 def configure(p):
