@@ -86,30 +86,26 @@ class PlanarModel:
 
     def source(self) -> dict:
         """The puzzle.json `source` entry of this form."""
-        out = {
-            ("primitive" if self.kind == "primitive" else self.kind): Path(self.mesh.path).name
-            if self.kind != "primitive"
-            else self.mesh.path,
+        what = self.mesh.path if self.kind == "primitive" else Path(self.mesh.path).name
+        return {
+            self.kind: what,
             "pitch": float(self.pitch),
             "transform": np.round(self.transform, 9).tolist(),
             "rule": "cell centre inside the filled region (planar)",
         }
-        return out
 
 
 # ------------------------------------------------------------------ shapes
 
 
 class _Region:
-    """A 2D region in file coordinates, y down: inside(points) and its box."""
+    """A 2D region in file coordinates, y down: its subclasses give `inside(points
+    (n, 2)) -> bool (n,)`, `box` (x0, y0, x1, y1) and `area`."""
 
     kind = ""
 
     def __init__(self, path: str):
         self.path = path
-
-    def inside(self, pts: np.ndarray) -> np.ndarray:  # (n, 2) -> bool
-        raise NotImplementedError
 
 
 class _Image(_Region):
