@@ -12,9 +12,11 @@ from __future__ import annotations
 
 from dissect.core.errors import InputError
 from dissect.core.hold import hold_g, weakest_sets
+from dissect.core.planar import is_planar
 from dissect.core.progress import Progress
 from dissect.core.puzzle import Puzzle
 
+from . import planar as planar_tests
 from . import scenarios
 from .loads import static_report
 from .model import build_form
@@ -124,7 +126,11 @@ def simulate(
     checks = tuple(checks)
     idx, tests = check_request(puzzle, forms, tests, checks)
     dynamic = "dynamic" in checks
-    specs = scenarios.test_specs(tests, params.drops, int(seed)) if dynamic else []
+    planar = is_planar(puzzle)  # on a table, shaken in the plane and tilted (sim/planar.py)
+    if planar:
+        specs = planar_tests.test_specs(tests) if dynamic else []
+    else:
+        specs = scenarios.test_specs(tests, params.drops, int(seed)) if dynamic else []
     total = len(idx) * (len(specs) + ("static" in checks))
     done = 0
     report_forms = []
@@ -151,7 +157,7 @@ def simulate(
             )
         static = None
         if "static" in checks:
-            static = static_report(model, tests)
+            static = (planar_tests.static_report if planar else static_report)(model, tests)
             done += 1
             if progress:
                 progress(done, total, f"{model.name} static check")
@@ -170,7 +176,7 @@ def simulate(
                 "clamped_groups": fit["clamped_groups"],
                 "clamped_area_faces": _round(fit["clamped_area_faces"], 2),
             },
-            "hold": hold_report(model.labels, model.voxel_mm, params),
+            "hold": hold_report(model.labels, model.voxel_mm, params, planar),
             "failures": [failure_line(r) for r in records if not r["pass"]]
             + (
                 [static_failure_line(t) for t in static["tests"] if not t["pass"]] if static else []
@@ -191,6 +197,9 @@ def simulate(
         "forms": report_forms,
         "parameters": _parameters(params, puzzle, voxel_size_mm, seed, tests),
     }
+    if planar:
+        report["motion"] = "planar"
+        report["parameters"]["tilt_deg"] = planar_tests.TILT_DEG
     if out_dir is not None:
         from pathlib import Path
 
@@ -219,12 +228,13 @@ def static_failure_line(t: dict) -> str:
     )
 
 
-def hold_report(labels, voxel_mm: float, params: SimParams) -> dict | None:
+def hold_report(labels, voxel_mm: float, params: SimParams, planar: bool = False) -> dict | None:
     """The weakest movable set of a form's label grid and what its snug fit
     holds it with (dissect.core.hold; the held piece is the largest, by the rule
     of FormModel.largest and the shake test). None when no set of pieces can
-    slide without the held piece."""
-    ws = weakest_sets(labels)
+    slide without the held piece. `planar`: sets sliding in the plane only (the
+    tiles lie on the table)."""
+    ws = [w for w in weakest_sets(labels) if not planar or w.direction[1] in "xy"]
     if not ws:
         return None
     w = ws[0]

@@ -18,7 +18,7 @@ from dissect.core.protocol import Protocol
 from dissect.core.puzzle import Form, Piece, Placement, Puzzle, Step
 from dissect.core.verify import verify
 
-from . import planned, steadiness
+from . import planar_steady, planned, steadiness
 from .params import Params
 from .postprocess import postprocess
 from .search import search
@@ -96,7 +96,15 @@ def design_models(
 ) -> DesignResult:
     """Design from two voxel models (solver.voxelize.VoxelModel)."""
     check_request(min(a.voxels, b.voxels), params.pieces)
-    inp = make_inputs(a.occupancy, b.occupancy, a.noticeability, b.noticeability, params.pieces)
+    planar = getattr(a, "planar", False)  # 2D inputs (solver.planar_input); both or neither
+    if planar and params.method != "plan":
+        raise InputError(
+            f"`method` {params.method}: planar (2D) puzzles are designed by the planned "
+            "design only (method plan)"
+        )
+    inp = make_inputs(
+        a.occupancy, b.occupancy, a.noticeability, b.noticeability, params.pieces, planar
+    )
     stats = Stats()
     timings = {}
     report = {
@@ -145,11 +153,12 @@ def design_models(
     keep = None
     if params.method == "plan" and params.plan.steady:
         proto = Protocol()
-        reference = steadiness.judge(state, voxel_size_mm, proto)
+        judge = planar_steady.judge if planar else steadiness.judge
+        reference = judge(state, voxel_size_mm, proto)
         if 0 in reference.failing:  # a steady form is never traded for fewer holes
 
             def keep(trial, reference=reference):
-                j = steadiness.judge(trial, voxel_size_mm, proto, reference)
+                j = judge(trial, voxel_size_mm, proto, reference)
                 return j is not None and j.keeps(reference)
 
     # post-processing shares the run's time limit (judging each voxel it adds
@@ -175,6 +184,8 @@ def design_models(
     }
     meta.update(extra_meta or {})
     puzzle = to_puzzle(state, (a, b), voxel_size_mm, meta)
+    if planar:
+        puzzle.extra["motion"] = "planar"
     check = verify(puzzle)
     sizes = [p.size for p in puzzle.pieces]
     report.update(
@@ -199,7 +210,9 @@ def design_models(
         },
         verify={"valid": check["valid"], "reasons": check["reasons"][:10]},
     )
-    if params.method == "plan" and params.plan.steady:
+    if params.method == "plan" and params.plan.steady and planar:
+        report["planar_hold"] = planar_steady.judge(state, voxel_size_mm, Protocol()).to_dict()
+    elif params.method == "plan" and params.plan.steady:
         report["steadiness"] = static_steadiness(puzzle, Protocol())
     if not check["valid"]:
         return DesignResult(
