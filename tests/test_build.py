@@ -91,7 +91,8 @@ def test_the_sim_uses_the_printers_fit_and_report_json_says_what_it_measured(bui
         assert fs["form"] == f["name"] and fs["fit_pressure_kpa"] == 25.0
         assert fs["dynamic"]["steady"] == f["dynamic_steady"]
         assert fs["static"]["steady"] == f["static_steady"]
-    assert "static" in r.stdout.splitlines()[1]  # the summary table's static column
+    head = next(ln for ln in r.stdout.splitlines() if ln.startswith("form "))
+    assert "static" in head  # the summary table's static column
 
 
 def test_ids_agree(built):

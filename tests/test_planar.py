@@ -207,7 +207,9 @@ def test_build_summary_of_a_planar_puzzle_counts_tilts_and_inner_holes():
     }
     af = {"deleted_boundary": 1, "boundary_voxels": 6, "deleted_internal": 2}
     report = {"appearance": [{"form": "u", "after_postprocess": af}]}
-    text = summary(SimpleNamespace(puzzle=pz, report=report, sim=sim, manifest=None, count=None, seconds={}))
+    text = summary(
+        SimpleNamespace(puzzle=pz, report=report, sim=sim, manifest=None, count=None, seconds={})
+    )
     assert "tilt" in text and "blanket" not in text
     row = next(line for line in text.splitlines() if line.startswith("u "))
     assert "2/2    2/2" in row and "3/3" in row and "2 deleted" in row

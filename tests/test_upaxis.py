@@ -167,7 +167,9 @@ def test_build_summary_prints_the_axes_auto_chose():
         {"form": "a", "rule": "usual", "line": "up of a: +y (auto: stands on its usual obj axis)"},
         {"form": "b", "rule": "given", "line": "up of b: +z (given)"},
     ]
-    res = SimpleNamespace(puzzle=None, report={"up": up}, sim=None, manifest=None, count=None, seconds={})
+    res = SimpleNamespace(
+        puzzle=None, report={"up": up}, sim=None, manifest=None, count=None, seconds={}
+    )
     text = summary(res)
     assert "up of a: +y (auto: stands on its usual obj axis)" in text and "up of b" not in text
 

@@ -67,7 +67,8 @@ def steadiness(voxel_mm: float, slack: float):
 
     proto = Protocol()
     return Steadiness(
-        judge=lambda state, ref=None: judge(state, voxel_mm, proto, ref),
+        # `bounded` (planned.solve's early rule-out) has nothing to bound here
+        judge=lambda state, ref=None, bounded=True: judge(state, voxel_mm, proto, ref),
         weak=lambda state, k: weak_pieces(labels_of(state, k), voxel_mm, proto),
         slack=slack,
     )
