@@ -33,7 +33,7 @@ from dissect.core.statics import Load, check
 
 from .loads import protocol
 from .model import FormModel
-from .scenarios import CHECK_EVERY, PRE_S, Outcome, TestSpec, _Run, corners, placement
+from .scenarios import PRE_S, Outcome, TestSpec, _Run, corners, placement, step_loop
 from .world import G_MM_S2, World
 
 TILT_RAMP_S = 0.5
@@ -83,27 +83,19 @@ def run_tilt(
         run = _Run(w, model, record)
         end = PRE_S + 2 * TILT_RAMP_S + TILT_HOLD_S
         n = int(round((end + p.settle_s) / w.dt))
-        reason = "done"
 
         def extra():  # the table, for pictures
             return w.body_pose(bid)
 
-        for i in range(n):
+        def drive(i):
             th = tilt_angle(i * w.dt - PRE_S)
             w.gravity = G_MM_S2 * np.cos(th)
             if th > 0:
                 for pid, m in mass.items():
                     w.apply_force(pid, m * G_MM_S2 * np.sin(th) * down)
             w.drive(home, np.zeros(3), orn)
-            run.frame(extra)
-            w.step()
-            if (i + 1) % CHECK_EVERY == 0:
-                why = run.check(quiet_from=end)
-                if why:
-                    reason = why
-                    break
-        run.frame(extra)
-        return Outcome(w.piece_poses(), round(w.t, 4), reason, run.frames)
+
+        return step_loop(w, run, n, quiet_from=end, drive=drive, extra=extra)
 
 
 def planar_loads(labels, voxel_mm: float, pr) -> list[Load]:

@@ -149,6 +149,37 @@ class _Run:
         return None
 
 
+def step_loop(
+    w: World,
+    run: _Run,
+    n: int,
+    *,
+    quiet_from: float,
+    drive=None,
+    extra=None,
+    busy_until: float | None = None,
+) -> Outcome:
+    """n steps of `w`: drive(i) first (what moves the table or hand, or pushes
+    the pieces), a frame, the step; the early-stop check of `run` every
+    CHECK_EVERY steps, every BROKEN_EVERY while the disturbance lasts (until
+    `busy_until`, s of simulated time; None: no such phase). extra: the
+    pictures' extra body pose (the table)."""
+    reason = "done"
+    for i in range(n):
+        if drive is not None:
+            drive(i)
+        run.frame(extra)
+        w.step()
+        every = BROKEN_EVERY if busy_until is not None and w.t < busy_until else CHECK_EVERY
+        if (i + 1) % every == 0:
+            why = run.check(quiet_from=quiet_from)
+            if why:
+                reason = why
+                break
+    run.frame(extra)
+    return Outcome(w.piece_poses(), round(w.t, 4), reason, run.frames)
+
+
 def run_shake(
     model: FormModel, spec: TestSpec, dt: float | None = None, record: bool = False
 ) -> Outcome:
@@ -170,22 +201,15 @@ def run_shake(
         run = _Run(w, model, record)
         end = PRE_S + p.shake_seconds
         n = int(round((end + p.settle_s) / w.dt))
-        reason = "done"
-        for i in range(n):
+
+        def drive(i):
             s, v = shake_offset(i * w.dt - PRE_S, p.shake_hz, p.shake_amplitude_mm, p.shake_seconds)
             pos, vel = home.copy(), np.zeros(3)
             pos[ax] += s
             vel[ax] = v
             w.drive(pos, vel, orn_q)
-            run.frame(extra)
-            w.step()
-            if (i + 1) % (CHECK_EVERY if w.t >= end else BROKEN_EVERY) == 0:
-                why = run.check(quiet_from=end)
-                if why:
-                    reason = why
-                    break
-        run.frame(extra)
-        return Outcome(w.piece_poses(), round(w.t, 4), reason, run.frames)
+
+        return step_loop(w, run, n, quiet_from=end, drive=drive, extra=extra, busy_until=end)
 
 
 def run_drop(
@@ -206,17 +230,7 @@ def run_drop(
         w.set_velocity([0.0, 0.0, -float(np.sqrt(2 * G_MM_S2 * max(h_mm - DROP_START_MM, 0.0)))])
         run = _Run(w, model, record)
         n = int(round(p.drop_settle_s / w.dt))
-        reason = "done"
-        for i in range(n):
-            run.frame()
-            w.step()
-            if (i + 1) % CHECK_EVERY == 0:
-                why = run.check(quiet_from=0.05)
-                if why:
-                    reason = why
-                    break
-        run.frame()
-        return Outcome(w.piece_poses(), round(w.t, 4), reason, run.frames)
+        return step_loop(w, run, n, quiet_from=0.05)
 
 
 def run(model: FormModel, spec: TestSpec, dt: float | None = None, record: bool = False) -> Outcome:
