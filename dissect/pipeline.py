@@ -24,7 +24,7 @@ from dissect.core.progress import Progress, ProgressBar
 from dissect.core.specs import check, like
 from dissect.fab.fabparams import FabParams
 from dissect.sim.simparams import SimParams
-from dissect.solver.design.params import Params, ShapeParams
+from dissect.solver.design.params import Params, ShapeParams, check_up_more
 
 if TYPE_CHECKING:  # the portfolio loads the designer; BuildParams stays light (the CLI reads it)
     from dissect.core.puzzle import Puzzle
@@ -58,6 +58,7 @@ class BuildParams:
     resolution: int = like(ShapeParams, "resolution")
     up_a: str = like(ShapeParams, "up_a")
     up_b: str = like(ShapeParams, "up_b")
+    up_more: tuple[str, ...] = ()  # ShapeParams': the up axes of a third, fourth ... mesh
     voxel_size_mm: float = like(ShapeParams, "voxel_size_mm")
     clearance_mm: float | None = like(FabParams, "clearance_mm")
     gif: bool = False
@@ -66,6 +67,7 @@ class BuildParams:
 
     def __post_init__(self):
         check(self)
+        check_up_more(self.up_more)
 
 
 def _one_seed() -> PortfolioParams:
@@ -109,13 +111,15 @@ def build(
     quiet: bool = False,
     voxelized=None,
     watch=None,
+    more_meshes=(),
 ) -> BuildResult:
     """Run the five stages on two meshes into `out_dir`; raises StageFailure
     naming the first stage that failed (the outputs of the stages before it
     replace `out_dir`, see the module doc; its `result` is the BuildResult so
     far). voxelized: the meshes' voxel models when the caller has them
     (dissect.batch on a cluster); watch(stage, done, total, note): the progress
-    of each stage (dissect.batch)."""
+    of each stage (dissect.batch). more_meshes: a third, fourth ... shape (the
+    planned design; every stage handles any number of forms)."""
     import os
 
     from dissect.core.io import replaced_dir
@@ -141,7 +145,7 @@ def build(
     failure = None
     with replaced_dir(out) as tmp:
         try:
-            _stages(res, tmp, out, mesh_a, mesh_b, bp, quiet, voxelized, watch)
+            _stages(res, tmp, out, (mesh_a, mesh_b, *more_meshes), bp, quiet, voxelized, watch)
         except StageFailure as exc:
             if res.puzzle is None:
                 # no new puzzle: the earlier build stays whole, only its partial/ is replaced
@@ -160,8 +164,7 @@ def _stages(
     res: BuildResult,
     out: Path,
     shown: Path,
-    mesh_a,
-    mesh_b,
+    meshes,
     bp: BuildParams,
     quiet,
     voxelized,
@@ -194,8 +197,8 @@ def _stages(
     d = timed(
         "design",
         lambda: design(
-            mesh_a,
-            mesh_b,
+            meshes[0],
+            meshes[1],
             dp,
             **{f.name: getattr(bp, f.name) for f in fields(ShapeParams)},
             out_dir=out,
@@ -203,6 +206,7 @@ def _stages(
             progress=cb,
             portfolio=bp.portfolio,
             voxelized=voxelized,
+            more_meshes=tuple(meshes[2:]),
         ),
     )
     bar.close()

@@ -471,3 +471,57 @@ def form_names(*paths) -> list[str]:
             name, k = f"{stem}_{k}", k + 1
         names.append(name)
     return names
+
+
+def voxelize_models(
+    paths, resolution: int, *, ups, names=None
+) -> tuple[list[VoxelModel], dict]:
+    """Two or more meshes at one pitch with (nearly) equal voxel counts (section 3,
+    extended to three or more forms): two as voxelize_pair; with more, every mesh
+    after the first is scaled to the first one's volume and its scale fine-tuned
+    until its voxel count is within 0.5 % of the first one's (or the closest found,
+    at most 5 % off). `ups`: the up axis of each mesh. Returns the models and a dict
+    of parameters (pitch, scales per mesh relative to the first mesh's units, counts)."""
+    paths, ups = list(paths), list(ups)
+    names = list(names or form_names(*paths))
+    if len(paths) == 2:
+        a, b, params = voxelize_pair(*paths, resolution, up_a=ups[0], up_b=ups[1], names=names)
+        return [a, b], params
+    check_resolution(resolution)
+    flags = ["up_a", "up_b"] + ["up_more"] * (len(paths) - 2)  # the parameter each axis is
+    loaded = [load_mesh(p, u, up_param=f) for p, u, f in zip(paths, ups, flags)]
+    oracles = [InsideOracle(m) for m, _ in loaded]
+    vols = [_volume(m, o) for (m, _), o in zip(loaded, oracles)]
+    for (m, info), v in zip(loaded, vols):
+        _check_volume(info, v, m)
+    s0 = [(vols[0] / v) ** (1.0 / 3.0) for v in vols]  # same volume as the first mesh
+    pitch = max(float(m.extents.max()) * s for (m, _), s in zip(loaded, s0)) / resolution
+    occ, org, amb = _classify(loaded[0][0], oracles[0], pitch)
+    _check_inside(loaded[0][1], occ, amb)
+    target = int(occ.sum())
+    models = [_model(names[0], loaded[0][1], oracles[0], pitch, ups[0], occ, org)]
+    scales, counts, tried = [1.0], [target], []
+    for k in range(1, len(paths)):
+        mesh, info = loaded[k]
+        s, cnt, occ_k, org_k, amb_k, t_k = _match_count(mesh, oracles[k], pitch, s0[k], target)
+        _check_inside(info, occ_k, amb_k)
+        diff = abs(cnt - target) / max(target, 1)
+        if diff > 0.05:
+            raise InputError(
+                f"the voxel counts of {names[0]} ({target}) and {names[k]} ({cnt}) differ by "
+                f"{100 * diff:.1f}% at resolution {resolution}; raise `resolution`"
+            )
+        models.append(_model(names[k], info, oracles[k], pitch / s, ups[k], occ_k, org_k))
+        unit = loaded[0][1].unit / info.unit
+        scales.append(s * unit)
+        counts.append(cnt)
+        tried.append([[float(a) * unit, float(o), int(c)] for a, o, c in t_k])
+    params = {
+        "resolution": resolution,
+        "pitch": pitch * loaded[0][1].unit,
+        "scales": scales,
+        "voxels": [m.voxels for m in models],
+        "count_difference": max(abs(c - target) / max(target, 1) for c in counts),
+        "count_search": tried,
+    }
+    return models, params

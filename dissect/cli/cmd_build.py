@@ -1,7 +1,8 @@
-"""`dissect build MESH_A MESH_B --pieces M --printer NAME ... -o DIR`: the whole pipeline."""
+"""`dissect build MESH_A MESH_B [MESH_C ...] --pieces M --printer NAME ... -o DIR`: the whole pipeline."""
 
 NAME = "build"
-HELP = "design, verify, fabricate, simulate and document a puzzle from two meshes"
+HELP = "design, verify, fabricate, simulate and document a puzzle from two (or more) meshes"
+FLAGS = {"up_more": "--up"}
 DESCRIPTION = (
     "Run design -> verify -> fab -> sim -> manual and write DIR/puzzle.json, DIR/report.json, "
     "DIR/fab/, DIR/sim.json, DIR/manual/. Stops at the first stage that fails with one line "
@@ -31,17 +32,27 @@ def run(args) -> int:
     from dissect.pipeline import BuildParams, StageFailure, build
 
     from . import speak_flags
-    from .cmd_design import params_from_args, portfolio_from_args
+    from dissect.solver.design.designer import check_forms
+
+    from .cmd_design import meshes_of, params_from_args, portfolio_from_args, resolve_up
     from .options import args_for
 
-    out = check_output_dir(args.output, inputs=[args.mesh_a, args.mesh_b, args.printer])
+    resolve_up(args)
+    design = params_from_args(args)
+    check_forms(len(meshes_of(args)), design.method)
+    out = check_output_dir(args.output, inputs=[*meshes_of(args), args.printer])
     params = BuildParams(
-        **args_for(
-            BuildParams, args, design=params_from_args(args), portfolio=portfolio_from_args(args)
-        )
+        **args_for(BuildParams, args, design=design, portfolio=portfolio_from_args(args))
     )
     try:
-        res = build(args.mesh_a, args.mesh_b, params, out, quiet=args.quiet)
+        res = build(
+            args.mesh_a,
+            args.mesh_b,
+            params,
+            out,
+            quiet=args.quiet,
+            more_meshes=tuple(args.more_meshes or ()),
+        )
     except StageFailure as exc:
         sys.stderr.write(f"dissect build: error: {speak_flags(str(exc), args._flags)}\n")
         return exc.exit_code

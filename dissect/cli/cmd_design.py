@@ -1,10 +1,13 @@
-"""`dissect design MESH_A MESH_B --pieces M ... -o DIR`: two meshes to a steady dissection puzzle."""
+"""`dissect design MESH_A MESH_B [MESH_C ...] --pieces M ... -o DIR`: two (or more) meshes
+to a steady dissection puzzle."""
 
 NAME = "design"
-HELP = "design a steady dissection puzzle from two meshes"
+HELP = "design a steady dissection puzzle from two (or more) meshes"
+# the up axes of the meshes after the first two are set by --up (a list of one per mesh)
+FLAGS = {"up_more": "--up"}
 DESCRIPTION = (
-    "Design a common set of pieces that assembles into either shape, every form generalized "
-    "interlocking. Writes DIR/puzzle.json (checked by `dissect verify`), DIR/report.json "
+    "Design a common set of pieces that assembles into every shape (two, or three or more with "
+    "--method plan), every form generalized interlocking. Writes DIR/puzzle.json (checked by `dissect verify`), DIR/report.json "
     "(parameters, seconds per phase, piece sizes, holes before/after post-processing, search "
     "statistics) and DIR/<form>.png, DIR/overview.png. Exit 1 when no puzzle was found in time "
     "(the deepest partial result goes to DIR/partial/), 2 on bad input."
@@ -20,6 +23,15 @@ def add_solver_options(p):
     opt.resolution(p, "voxels along the longest side of the larger model")
     opt.up(p, "--up-a", "up_a", "up axis of MESH_A (x, y, z, -x, -y, -z)")
     opt.up(p, "--up-b", "up_b", "up axis of MESH_B")
+    p.add_argument(
+        "--up",
+        dest="up_list",
+        metavar="AXES",
+        type=opt.axis_list,
+        default=None,
+        help="up axes of all meshes, comma separated, one per mesh in order or one for all "
+        "(e.g. z,y,y for three meshes); instead of --up-a/--up-b",
+    )
     opt.seed(p, "random seed; the same seed gives the same puzzle")
     opt.time_limit(p)
     opt.voxel_size(p, "voxel edge in mm written to puzzle.json (fab's default size; at most 1000)")
@@ -56,6 +68,39 @@ def add_meshes(p):
 
     positional(p, "mesh_a", "mesh file name", "first model (OBJ, STL, PLY, OFF, GLB)", "MESH_A")
     positional(p, "mesh_b", "mesh file name", "second model", "MESH_B")
+    positional(
+        p,
+        "more_meshes",
+        "mesh file name",
+        "third, fourth ... model (three or more forms; --method plan)",
+        "MESH_C",
+        nargs="*",
+    )
+
+
+def meshes_of(args) -> list:
+    """Every mesh given, in order (MESH_A, MESH_B, MESH_C ...)."""
+    return [args.mesh_a, args.mesh_b, *(args.more_meshes or ())]
+
+
+def resolve_up(args) -> None:
+    """Set args.up_a, up_b and up_more (ShapeParams' fields) from --up AXES when given:
+    one axis for every mesh, or one per mesh in order."""
+    from dissect.core.errors import InputError
+    from dissect.core.specs import default_of
+    from dissect.solver.design.params import ShapeParams
+
+    n = len(meshes_of(args))
+    given = args.up_list
+    if given is None:
+        return
+    if len(given) not in (1, n):
+        raise InputError(f"--up gives {len(given)} axes for {n} meshes (give 1 or {n})")
+    default = default_of(ShapeParams, "up_a")
+    if args.up_a != default or args.up_b != default:
+        raise InputError("give either --up or --up-a/--up-b, not both")
+    ups = list(given) * n if len(given) == 1 else list(given)
+    args.up_a, args.up_b, args.up_more = ups[0], ups[1], tuple(ups[2:])
 
 
 def configure(p):
@@ -86,15 +131,21 @@ def run(args) -> int:
     from dissect.core.io import check_output_dir
     from dissect.solver.design import ShapeParams, design
 
-    out = check_output_dir(args.output, inputs=[args.mesh_a, args.mesh_b])
+    resolve_up(args)
+    params = params_from_args(args)
+    from dissect.solver.design.designer import check_forms
+
+    check_forms(len(meshes_of(args)), params.method)
+    out = check_output_dir(args.output, inputs=meshes_of(args))
     res = design(
         args.mesh_a,
         args.mesh_b,
-        params_from_args(args),
+        params,
         **args_for(ShapeParams, args),
         out_dir=out,
         quiet=args.quiet,
         portfolio=portfolio_from_args(args),
+        more_meshes=tuple(args.more_meshes or ()),
     )
     if res.puzzle is None:
         where = (

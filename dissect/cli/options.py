@@ -85,6 +85,14 @@ def axis(text):
     return key
 
 
+def axis_list(text):
+    """Up axes separated by commas: "z,y,y"."""
+    items = [t for t in str(text).split(",")]
+    if not all(t.strip() for t in items):
+        raise argparse.ArgumentTypeError(f"{text!r}: give axes separated by commas, e.g. z,y,y")
+    return tuple(axis(t) for t in items)
+
+
 def of(spec: Spec):
     """The argparse type that takes what `spec` accepts."""
     if spec.choices:

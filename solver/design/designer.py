@@ -1,4 +1,5 @@
-"""`dissect design`: two meshes -> a steady dissection puzzle (sections 3-5).
+"""`dissect design`: two meshes (or more, with the planned design) -> a steady
+dissection puzzle (sections 3-5).
 
 voxelize (3) -> construction-tree search (5.1-5.4) -> post-process (5.5) ->
 puzzle.json, checked by dissect.core.verify before it is written.
@@ -49,23 +50,30 @@ def check_request(voxels: int, pieces: int) -> None:
         )
 
 
+def check_forms(n: int, method: str) -> None:
+    """InputError unless `method` designs `n` forms: the paper's construction
+    (sections 5.1-5.4, built around a pair of models) takes exactly two."""
+    if n < 2:
+        raise InputError(f"a dissection puzzle needs at least 2 shapes, got {n}")
+    if n > 2 and method != "plan":
+        raise InputError(
+            f"`method` {method} designs two forms only, got {n} shapes; "
+            "three or more forms need `method` plan"
+        )
+
+
 def to_puzzle(state: State, models, voxel_size_mm: float, meta: dict) -> Puzzle:
     """Pieces and forms of a complete state (placement 0 is the identity)."""
     pieces = []
     for rec in state.pieces:
         vox = np.argwhere(state.lab[0] == rec.id)
         lo = vox.min(0)
-        R, t = rec.T.rot.astype(np.int64), rec.T.t.astype(np.int64)
-        pieces.append(
-            Piece(
-                rec.id,
-                vox - lo,
-                [
-                    Placement(np.eye(3, dtype=np.int64), lo.astype(np.int64)),
-                    Placement(R, R @ lo + t),
-                ],
-            )
-        )
+        places = [Placement(np.eye(3, dtype=np.int64), lo.astype(np.int64))]
+        for k in range(1, len(models)):  # model 0 -> model k
+            T = rec.to(k)
+            R, t = T.rot.astype(np.int64), T.t.astype(np.int64)
+            places.append(Placement(R, R @ lo + t))
+        pieces.append(Piece(rec.id, vox - lo, places))
     forms = []
     for k, model in enumerate(models):
         labels = np.where(state.lab[k] > 0, state.lab[k], 0).astype(np.int32)
@@ -93,10 +101,21 @@ def design_models(
     voxel_size_mm: float = 8.0,
     progress: SearchProgress | None = None,
     extra_meta: dict | None = None,
+    more=(),
 ) -> DesignResult:
-    """Design from two voxel models (solver.voxelize.VoxelModel)."""
-    check_request(min(a.voxels, b.voxels), params.pieces)
-    inp = make_inputs(a.occupancy, b.occupancy, a.noticeability, b.noticeability, params.pieces)
+    """Design from two voxel models (solver.voxelize.VoxelModel), plus the
+    models `more` of a third, fourth ... form (the planned design only)."""
+    models = (a, b, *more)
+    check_forms(len(models), params.method)
+    check_request(min(m.voxels for m in models), params.pieces)
+    inp = make_inputs(
+        a.occupancy,
+        b.occupancy,
+        a.noticeability,
+        b.noticeability,
+        params.pieces,
+        more=[(m.occupancy, m.noticeability) for m in more],
+    )
     stats = Stats()
     timings = {}
     report = {
@@ -108,7 +127,7 @@ def design_models(
                 "voxels": m.voxels,
                 "boundary_voxels": m.boundary_voxels,
             }
-            for m in (a, b)
+            for m in models
         ],
         "target_piece_voxels": inp.M,
     }
@@ -136,10 +155,10 @@ def design_models(
             report["search"] = stats.to_dict()
             report["failure"] = why
         return DesignResult(
-            None, report, partial=exc.best, failure=report["failure"], models=(a, b)
+            None, report, partial=exc.best, failure=report["failure"], models=models
         )
     timings["construction"] = time.perf_counter() - t0
-    before = [_form_stats(state, inp, k) for k in (0, 1)]
+    before = [_form_stats(state, inp, k) for k in range(len(models))]
     t1 = time.perf_counter()
     rng = np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=(1,)))
     keep = None
@@ -165,7 +184,7 @@ def design_models(
         keep=keep,
     )
     timings["postprocess"] = time.perf_counter() - t1
-    after = [_form_stats(state, inp, k) for k in (0, 1)]
+    after = [_form_stats(state, inp, k) for k in range(len(models))]
     meta = {
         "seed": params.seed,
         "parameters": params.to_dict(),
@@ -174,7 +193,7 @@ def design_models(
         + ("(planned exact design)" if params.method == "plan" else "(Tang et al. 2019)"),
     }
     meta.update(extra_meta or {})
-    puzzle = to_puzzle(state, (a, b), voxel_size_mm, meta)
+    puzzle = to_puzzle(state, models, voxel_size_mm, meta)
     check = verify(puzzle)
     sizes = [p.size for p in puzzle.pieces]
     report.update(
@@ -188,7 +207,7 @@ def design_models(
         },
         appearance=[
             {"form": m.name, "before_postprocess": bf, "after_postprocess": af}
-            for m, bf, af in zip((a, b), before, after)
+            for m, bf, af in zip(models, before, after)
         ],
         postprocess={
             "added_back": post.added_back,
@@ -208,9 +227,9 @@ def design_models(
             state=state,
             partial=state,
             failure="the designed puzzle failed the checker: " + check["reasons"][0],
-            models=(a, b),
+            models=models,
         )
-    return DesignResult(puzzle, report, state=state, models=(a, b))
+    return DesignResult(puzzle, report, state=state, models=models)
 
 
 def static_steadiness(puzzle, proto) -> dict:

@@ -33,7 +33,7 @@ def _check_choice(name: str, value, choices) -> None:
 
 @dataclass(frozen=True)
 class ShapeParams:
-    """Section 3, the two voxel models: how finely the meshes are voxelized,
+    """Section 3, the two (or more) voxel models: how finely the meshes are voxelized,
     which mesh axis points up in each (it becomes +z), and the voxel's edge
     written to puzzle.json (fab's and sim's default size)."""
 
@@ -41,9 +41,19 @@ class ShapeParams:
     up_a: str = param("z", spec=UP_AXIS)
     up_b: str = param("z", spec=UP_AXIS)
     voxel_size_mm: float = param(8.0, spec=VOXEL_SIZE_MM)
+    # the up axes of a third, fourth ... mesh (three or more forms), one per mesh
+    up_more: tuple[str, ...] = ()
 
     def __post_init__(self):
         check(self)
+        check_up_more(self.up_more)
+
+
+def check_up_more(axes) -> None:
+    """InputError unless every axis of `up_more` is an up axis (UP_AXIS)."""
+    for ax in axes:
+        if not UP_AXIS.accepts(ax):
+            raise InputError(f"`up_more` {UP_AXIS.problem(ax)}")
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,10 @@ The plan looks at the whole of both shapes first:
 - seed pairs: in each chunk, its pieces' seed voxels are spread by k-means over
   the chunk's voxels (model 0) and mapped into model 1 by the chunk's transform.
 
+With three or more shapes a chunk is a set of model-0 voxels whose image under
+its own transform lies in every other model (`common_chunks_n`), and a seed
+pair holds a voxel of every model.
+
 The seed pairs and transforms are where `planned.py` places the pieces; the
 chunks themselves are not kept (rigid chunk layouts cannot be taken apart:
 ../shared/research/chunk-first.md).
@@ -35,10 +39,12 @@ from .state import Transform, gather
 
 @dataclass(frozen=True)
 class Chunk:
-    """A set of model-0 voxels (bool grid) whose image under `transform` lies in model 1."""
+    """A set of model-0 voxels (bool grid) whose image under `transform` lies in model 1
+    (and under more[k - 2] in model k, for three or more models)."""
 
     transform: Transform
     mask0: np.ndarray
+    more: tuple[Transform, ...] = ()
 
     @property
     def size(self) -> int:
@@ -47,12 +53,23 @@ class Chunk:
 
 @dataclass(frozen=True)
 class SeedPair:
-    """Where one piece starts: voxel0 in model 0, voxel1 = transform(voxel0) in model 1."""
+    """Where one piece starts: voxel0 in model 0, voxel1 = transform(voxel0) in model 1
+    (and more[k - 2] = (voxel, transform) in model k, for three or more models)."""
 
     voxel0: tuple[int, int, int]
     voxel1: tuple[int, int, int]
     transform: Transform
     chunk: int
+    more: tuple[tuple[tuple[int, int, int], Transform], ...] = ()
+
+    @property
+    def voxels(self) -> tuple:
+        """The seed voxel in each model."""
+        return (self.voxel0, self.voxel1, *(v for v, _ in self.more))
+
+    def to(self, k: int) -> Transform:
+        """The chunk's map model 0 -> model k (k >= 1)."""
+        return self.transform if k == 1 else self.more[k - 2][1]
 
 
 @dataclass(frozen=True)
@@ -60,7 +77,7 @@ class Plan:
     chunks: list[Chunk]
     pieces_per_chunk: list[int]  # aligned with chunks (0 for chunks beyond m)
     seeds: list[SeedPair]
-    leftover: tuple[int, int]  # voxels of each model in no chunk
+    leftover: tuple[int, ...]  # voxels of each model in no chunk
 
 
 def common_chunks(
@@ -88,6 +105,41 @@ def common_chunks(
         chunks.append(Chunk(best_t, best))
         r0 &= ~best
         r1[tuple(best_t.fwd(np.argwhere(best)).T)] = False
+
+
+def common_chunks_n(
+    occs, lo: int, *, per_rotation: int = 2, limit: int = 48
+) -> tuple[list[Chunk], list[np.ndarray]]:
+    """common_chunks for three or more models: the candidate alignments of model 0
+    with each other model, combined model by model (a beam of the `limit` combinations
+    with the most model-0 voxels landing in every model so far), and under the best
+    combination the largest face-connected set of model-0 voxels landing in all."""
+    r = [o.astype(bool).copy() for o in occs]
+    chunks: list[Chunk] = []
+    while True:
+        v0 = np.argwhere(r[0])
+        beam = [((), np.ones(len(v0), bool))]
+        for k in range(1, len(r)):
+            cands = candidate_transforms(r[0], r[k], lo, per_rotation=per_rotation, limit=limit)
+            hits = [gather(r[k], T.fwd(v0), False) for T in cands]
+            grown = [(ts + (T,), hit & h) for ts, hit in beam for T, h in zip(cands, hits)]
+            grown.sort(key=lambda c: -int(c[1].sum()))  # stable: ties keep the ranking
+            beam = grown[:limit]
+        best, best_ts, best_n = None, None, 0
+        for ts, hit in beam:
+            if int(hit.sum()) <= best_n:  # sorted: no later combination can beat the best
+                break
+            overlap = np.zeros(r[0].shape, bool)
+            overlap[tuple(v0[hit].T)] = True
+            comp = largest_component(overlap)
+            if int(comp.sum()) > best_n:
+                best, best_ts, best_n = comp, ts, int(comp.sum())
+        if best is None or best_n < lo:
+            return chunks, r
+        chunks.append(Chunk(best_ts[0], best, tuple(best_ts[1:])))
+        r[0] &= ~best
+        for k, T in enumerate(best_ts, start=1):
+            r[k][tuple(T.fwd(np.argwhere(best)).T)] = False
 
 
 def share_pieces(sizes: list[int], m: int) -> list[int]:
@@ -133,16 +185,24 @@ def spread_seeds(mask: np.ndarray, k: int, rng: np.random.Generator, iterations:
 
 
 def make_plan(
-    occ0: np.ndarray, occ1: np.ndarray, m: int, lo: int, rng: np.random.Generator
+    occ0: np.ndarray, occ1: np.ndarray, m: int, lo: int, rng: np.random.Generator, more=()
 ) -> Plan:
-    """The plan of the module docstring for m pieces of at least `lo` voxels."""
-    chunks, left0, left1 = common_chunks(occ0, occ1, lo)
+    """The plan of the module docstring for m pieces of at least `lo` voxels
+    (`more`: the occupancy grids of a third, fourth ... model)."""
+    if more:
+        chunks, left = common_chunks_n((occ0, occ1, *more), lo)
+    else:
+        chunks, *left = common_chunks(occ0, occ1, lo)
     counts = share_pieces([c.size for c in chunks], m)
     seeds = []
+
+    def image(T, s):
+        return tuple(int(x) for x in T.fwd(np.asarray(s)[None])[0])
+
     for ci, (chunk, k) in enumerate(zip(chunks, counts)):
         if k == 0:
             continue
         for s in spread_seeds(chunk.mask0, min(k, chunk.size), rng):
-            s1 = chunk.transform.fwd(np.asarray(s)[None])[0]
-            seeds.append(SeedPair(s, tuple(int(x) for x in s1), chunk.transform, ci))
-    return Plan(chunks, counts, seeds, (int(left0.sum()), int(left1.sum())))
+            extra = tuple((image(T, s), T) for T in chunk.more)
+            seeds.append(SeedPair(s, image(chunk.transform, s), chunk.transform, ci, extra))
+    return Plan(chunks, counts, seeds, tuple(int(g.sum()) for g in left))

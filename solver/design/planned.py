@@ -6,6 +6,8 @@ python-sat), placed by a global plan (design.plan: seed pairs in common chunks):
 
 - piece j has a seed pair (s0 in model 0, s1 in model 1) and may hold the voxels
   within BFS distance r of s0 in model 0 (x0[v, j]) and of s1 in model 1 (x1[w, j]);
+  with three or more models (forms) a seed sk and voxels xk[w, j] in each model k,
+  and the rotation and congruence below between model 0 and each model k;
 - it takes one of `rotations` rotations R about its seed pair (the plan's chunk
   rotation first), T(p) = R (p - s0) + s1, and then x0[v, j] <-> x1[T(v), j]: the
   two copies of every piece are congruent (section 4's dissection);
@@ -73,16 +75,18 @@ def ball(occ: np.ndarray, seed, radius: int) -> np.ndarray:
     return dist
 
 
-def seed_rotations(pair: SeedPair, d0: np.ndarray, d1: np.ndarray, count: int) -> list[Transform]:
+def seed_rotations(
+    pair: SeedPair, d0: np.ndarray, d1: np.ndarray, count: int, k: int = 1
+) -> list[Transform]:
     """Rotations about the seed pair: the plan's own first, then the others by how
-    many voxels of the model-0 ball land in the model-1 ball."""
-    s0, s1 = np.asarray(pair.voxel0), np.asarray(pair.voxel1)
+    many voxels of the model-0 ball land in the model-k ball (d1: its distances)."""
+    s0, s1 = np.asarray(pair.voxel0), np.asarray(pair.voxels[k])
     inside = np.argwhere(d0 >= 0)
     ranked = []
     for r, R in enumerate(ROTATIONS):
         T = Transform(R.astype(np.int64), (s1 - R @ s0).astype(np.int64))
         hits = int(gather(d1 >= 0, T.fwd(inside), False).sum())
-        ranked.append((not np.array_equal(R, pair.transform.rot), -hits, r, T))
+        ranked.append((not np.array_equal(R, pair.to(k).rot), -hits, r, T))
     ranked.sort(key=lambda c: c[:3])
     return [c[3] for c in ranked[:count]]
 
@@ -96,6 +100,7 @@ class PlanFormula(ClauseBuilder):
         self.top = 0
         self.clauses = []
         self.occ = tuple(np.asarray(o, bool) for o in occ)
+        self.n = n = len(self.occ)  # forms
         self.m = m = len(pairs)
         self.lo, self.hi = lo, hi
         self.vox, self.idx = [], []
@@ -106,47 +111,50 @@ class PlanFormula(ClauseBuilder):
             self.vox.append(vox)
             self.idx.append(idx)
         # lit[f][j]: {voxel index: literal}; cand[f][v]: [(piece, literal)]
-        self.lit = [[{} for _ in range(m)] for _ in (0, 1)]
+        self.lit = [[{} for _ in range(m)] for _ in range(n)]
         self.cand = [[[] for _ in range(len(v))] for v in self.vox]
-        self.options: list[list[Transform]] = []
-        self.tvars: list[np.ndarray] = []
+        self.options: list[list[list[Transform]]] = []  # [piece][model k - 1]: its rotations
+        self.tvars: list[list[np.ndarray]] = []
         for j, pair in enumerate(pairs):
             self._piece(j, pair, radius, rotations)
         self.cost: list[int] = []
-        self.D: list = [None, None]  # per form: direction literals (m, 7), set by _order
-        self.B: list = [None, None]  # per form: "a leaves before b" literals (m, m)
-        for f in (0, 1):
+        self.D: list = [None] * n  # per form: direction literals (m, 7), set by _order
+        self.B: list = [None] * n  # per form: "a leaves before b" literals (m, m)
+        for f in range(n):
             self._exclusive(f, notice[f])
-        for f in (0, 1):
+        for f in range(n):
             self._order(f)
             self._removal(f)
             self._interlocking(f)
 
     # -- pieces
     def _piece(self, j: int, pair: SeedPair, radius: int, rotations: int):
-        d = [ball(self.occ[0], pair.voxel0, radius), ball(self.occ[1], pair.voxel1, radius)]
-        pts = [np.argwhere(d[f] >= 0) for f in (0, 1)]
-        for f in (0, 1):
+        d = [ball(self.occ[f], s, radius) for f, s in enumerate(pair.voxels[: self.n])]
+        pts = [np.argwhere(d[f] >= 0) for f in range(self.n)]
+        for f in range(self.n):
             ids = self.idx[f][tuple(pts[f].T)]
             lits = self.new(len(ids))
             for v, lit in zip(ids.tolist(), lits.tolist()):
                 self.lit[f][j][v] = lit
                 self.cand[f][v].append((j, lit))
-        Ts = seed_rotations(pair, d[0], d[1], rotations)
-        tv = self.new(len(Ts))
-        self.add(tv)
-        for a in range(len(tv)):
-            for b in range(a + 1, len(tv)):
-                self.add([-tv[a], -tv[b]])
-        for c, T in enumerate(Ts):  # x0[v] <-> x1[T v] under rotation c
-            for f, mapped in ((0, T.fwd(pts[0])), (1, T.inv(pts[1]))):
-                other = self.lit[1 - f][j]
-                there = gather(self.idx[1 - f], mapped, -1)
-                for v, w in zip(self.idx[f][tuple(pts[f].T)].tolist(), there.tolist()):
-                    lw = other.get(w) if w >= 0 else None
-                    self.add([-tv[c], -self.lit[f][j][v]] + ([lw] if lw else []))
-        self.options.append(Ts)
-        self.tvars.append(tv)
+        self.options.append([])
+        self.tvars.append([])
+        for k in range(1, self.n):  # model 0 and model k: one rotation, congruent copies
+            Ts = seed_rotations(pair, d[0], d[k], rotations, k)
+            tv = self.new(len(Ts))
+            self.add(tv)
+            for a in range(len(tv)):
+                for b in range(a + 1, len(tv)):
+                    self.add([-tv[a], -tv[b]])
+            for c, T in enumerate(Ts):  # x0[v] <-> xk[T v] under rotation c
+                for f, g, mapped in ((0, k, T.fwd(pts[0])), (k, 0, T.inv(pts[k]))):
+                    other = self.lit[g][j]
+                    there = gather(self.idx[g], mapped, -1)
+                    for v, w in zip(self.idx[f][tuple(pts[f].T)].tolist(), there.tolist()):
+                        lw = other.get(w) if w >= 0 else None
+                        self.add([-tv[c], -self.lit[f][j][v]] + ([lw] if lw else []))
+            self.options[j].append(Ts)
+            self.tvars[j].append(tv)
         # connected: the seed, and every other voxel has a neighbour closer to it
         own = self.lit[0][j]
         s = int(self.idx[0][tuple(pair.voxel0)])
@@ -284,20 +292,22 @@ class PlanFormula(ClauseBuilder):
 
     # -- reading a model
     def piece_literals(self, j: int) -> list[int]:
-        return list(self.lit[0][j].values()) + list(self.lit[1][j].values())
+        return [lit for f in range(self.n) for lit in self.lit[f][j].values()]
 
     def decode(self, val: np.ndarray) -> State:
         """The state of model `val` (val[l] True for a true literal l)."""
         labs = []
-        for f in (0, 1):
+        for f in range(self.n):
             g = np.where(self.occ[f], DELETED, EMPTY).astype(np.int16)
             for j in range(self.m):
                 on = [v for v, lit in self.lit[f][j].items() if val[lit]]
                 g[tuple(self.vox[f][on].T)] = j + 1
             labs.append(g)
-        dirs = [[int(np.flatnonzero(val[self.D[f][j]])[0]) for j in range(self.m)] for f in (0, 1)]
+        dirs = [
+            [int(np.flatnonzero(val[self.D[f][j]])[0]) for j in range(self.m)] for f in range(self.n)
+        ]
         orders = []
-        for f in (0, 1):
+        for f in range(self.n):
             B = self.B[f]
 
             def before(a, b, B=B):
@@ -309,9 +319,10 @@ class PlanFormula(ClauseBuilder):
             orders.append([(j + 1, dirs[f][j]) for j in seq[:-1]])
         pieces = []
         for j in range(self.m):
-            c = int(np.flatnonzero(val[self.tvars[j]])[0])
-            pieces.append(PieceRecord(j + 1, self.options[j][c], (dirs[0][j] % 6, dirs[1][j] % 6)))
-        return State(labs, pieces, orders=(orders[0], orders[1]))
+            Ts = [o[int(np.flatnonzero(val[tv])[0])] for o, tv in zip(self.options[j], self.tvars[j])]
+            way = tuple(dirs[f][j] % 6 for f in range(self.n))
+            pieces.append(PieceRecord(j + 1, Ts[0], way, more=tuple(Ts[1:])))
+        return State(labs, pieces, orders=tuple(orders))
 
 
 @dataclass
@@ -604,7 +615,7 @@ def design(
     for attempt in range(pp.plans):
         t0 = time.perf_counter()
         rng = np.random.default_rng(np.random.SeedSequence(params.seed, spawn_key=(3, attempt)))
-        plan = make_plan(inp.occ[0], inp.occ[1], inp.m, lo, rng)
+        plan = make_plan(inp.occ[0], inp.occ[1], inp.m, lo, rng, more=inp.occ[2:])
         row = {
             "attempt": attempt + 1,
             "ball_radius_voxels": radius + attempt,

@@ -109,7 +109,7 @@ def design_seed(report, models, p: Params, voxel_size_mm: float, extra_meta: dic
     `report(dict)` receives {"depth", "steps"} as the search goes."""
     from .designer import design_models
 
-    a, b = models
+    a, b, *more = models
     deepest, steps = [0], [0]
 
     def on_progress(depth, info):
@@ -119,7 +119,13 @@ def design_seed(report, models, p: Params, voxel_size_mm: float, extra_meta: dic
 
     t = time.perf_counter()
     res = design_models(
-        a, b, p, voxel_size_mm=voxel_size_mm, progress=on_progress, extra_meta=extra_meta
+        a,
+        b,
+        p,
+        voxel_size_mm=voxel_size_mm,
+        progress=on_progress,
+        extra_meta=extra_meta,
+        more=tuple(more),
     )
     return {
         "seed": p.seed,
@@ -168,8 +174,9 @@ def design_portfolio(
     quiet: bool = False,
     progress: Progress | None = None,
     on_event=None,
+    more=(),
 ) -> DesignResult:
-    """Design from voxel models a, b with seeds params.seed .. params.seed +
+    """Design from voxel models a, b (and `more`, further forms) with seeds params.seed .. params.seed +
     jobs - 1 in parallel (PortfolioParams: jobs 0 is one per usable core, or
     per CPU of the cluster; `cluster` a Ray address, or None for local
     processes). progress(done, total, note) follows the deepest seed;
@@ -181,7 +188,8 @@ def design_portfolio(
     from .designer import check_request
 
     rule, jobs, cluster = portfolio.rule, portfolio.jobs, portfolio.cluster
-    check_request(min(a.voxels, b.voxels), params.pieces)
+    models = (a, b, *more)
+    check_request(min(x.voxels for x in models), params.pieces)
     m = params.pieces
     timeout = params.time_limit_s * 1.5 + 120
     t_start = time.monotonic()
@@ -189,7 +197,7 @@ def design_portfolio(
         if not jobs:
             jobs = pool.capacity()
         seeds = [params.seed + i for i in range(jobs)]
-        shared = pool.put((a, b))
+        shared = pool.put(models)
         for s in seeds:
             pool.submit(
                 s,
@@ -284,7 +292,7 @@ def design_portfolio(
     }
     if winner is not None:
         report = dict(winner["report"], portfolio=summary)
-        return DesignResult(puzzle_from_dict(winner["puzzle"]), report, models=(a, b))
+        return DesignResult(puzzle_from_dict(winner["puzzle"]), report, models=models)
     done = [o for o in seen.values() if o["status"] == "failed"]
     deepest = max(
         done,
@@ -293,10 +301,10 @@ def design_portfolio(
     )
     if deepest is None:
         report = {"parameters": params.to_dict(), "portfolio": summary}
-        return DesignResult(None, report, failure="every worker was lost", models=(a, b))
+        return DesignResult(None, report, failure="every worker was lost", models=models)
     report = dict(deepest["report"], portfolio=summary)
     why = {o["failure"] for o in done}
     failure = (
         f"none of seeds {seeds[0]}..{seeds[-1]} gave a puzzle (" + "; ".join(sorted(why)) + ")"
     )
-    return DesignResult(None, report, partial=deepest["partial"], failure=failure, models=(a, b))
+    return DesignResult(None, report, partial=deepest["partial"], failure=failure, models=models)

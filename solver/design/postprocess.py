@@ -17,6 +17,9 @@ bounds, every piece must still leave along its direction in the disassembly
 order, and every form must stay generalized interlocking; otherwise the change
 is undone. Each voxel gets up to `post_tries` attempts; passes repeat until a
 pass restores nothing (N_after / N_before = 1).
+With three or more forms (the planned design) "the other form" is every other
+form: the counterpart is added (or taken) in each, and a piece P_j' that loses
+its voxel in one of them loses its counterparts in all the rest.
 """
 
 from __future__ import annotations
@@ -34,8 +37,8 @@ from .state import DELETED, EMPTY, Inputs, State
 
 @dataclass
 class PostStats:
-    deleted_boundary_before: tuple[int, int]
-    deleted_boundary_after: tuple[int, int]
+    deleted_boundary_before: tuple[int, ...]
+    deleted_boundary_after: tuple[int, ...]
     added_back: int
     attempts: int
     passes: int
@@ -67,17 +70,18 @@ def hole_depth(state: State, k: int, voxels: np.ndarray) -> np.ndarray:
 
 
 class FormChecks:
-    """Validation of a whole puzzle state (both forms)."""
+    """Validation of a whole puzzle state (every form)."""
 
     def __init__(self, state: State, inp: Inputs, size_m: tuple[float, float]):
         self.inp, self.size_m = inp, size_m
         self.m = len(state.pieces)
         self.ids = [p.id for p in state.pieces]
-        self.steps = [state.steps(k) for k in (0, 1)]  # disassembly per form, last stays
+        self.forms = len(state.lab)
+        self.steps = [state.steps(k) for k in range(self.forms)]  # per form, last stays
 
     def ok(self, state: State, touched: set[int]) -> bool:
         M = self.inp.M
-        for k in (0, 1):
+        for k in range(self.forms):
             lab = state.lab[k]
             for pid in touched:
                 mask = lab == pid
@@ -117,33 +121,45 @@ def _add_back(
         return False
     j = int(sorted(set(nbrs))[rng.integers(len(set(nbrs)))])
     rec = state.pieces[j - 1]
-    w = rec.T.fwd(v) if k == 0 else rec.T.inv(v)
-    other = state.lab[1 - k]
-    if not (np.all(w >= 0) and np.all(w < other.shape)):
-        return False
-    cur = int(other[tuple(w)])
-    if cur == EMPTY and not allow_added:
-        return False
+    there = []  # the counterpart of v in every other form, and what holds it now
+    for k2 in range(len(state.lab)):
+        if k2 == k:
+            continue
+        w = rec.move(k, k2, v)
+        other = state.lab[k2]
+        if not (np.all(w >= 0) and np.all(w < other.shape)):
+            return False
+        cur = int(other[tuple(w)])
+        if cur == EMPTY and not allow_added:
+            return False
+        there.append((k2, w, cur))
     lab[tuple(v)] = j
     touched.add(j)
-    if cur in (EMPTY, DELETED, 0):
-        other[tuple(w)] = j
-        return True
-    # taken from piece j' in the other form; its counterpart in form k is deleted
-    jp = cur
-    other[tuple(w)] = j
-    touched.add(jp)
-    recp = state.pieces[jp - 1]
-    u = recp.T.inv(w) if k == 0 else recp.T.fwd(w)
-    lab[tuple(u)] = DELETED
-    if inp.boundary[k][tuple(u)] and depth > 0:
-        return _add_back(state, inp, k, u, rng, depth - 1, allow_added, touched) or True
+    lost = []  # voxels deleted from the pieces that lose a voxel to j
+    for k2, w, cur in there:
+        state.lab[k2][tuple(w)] = j
+        if cur in (EMPTY, DELETED, 0):
+            continue
+        # taken from piece j' in form k2; its counterparts in the other forms are deleted
+        jp = cur
+        touched.add(jp)
+        recp = state.pieces[jp - 1]
+        for k3 in range(len(state.lab)):
+            u = recp.move(k2, k3, w)
+            if k3 != k2 and state.lab[k3][tuple(u)] == jp:  # not given to j just now
+                state.lab[k3][tuple(u)] = DELETED
+                lost.append((k3, u))
+    # then the chain (Fig. 12 c-f): only once every form is consistent again
+    for k3, u in lost:
+        if inp.boundary[k3][tuple(u)] and depth > 0 and state.lab[k3][tuple(u)] == DELETED:
+            _add_back(state, inp, k3, u, rng, depth - 1, allow_added, touched)
     return True
 
 
 def _hole_score(state: State, inp: Inputs) -> float:
-    """Total noticeability of deleted boundary voxels over both forms."""
-    return float(sum(inp.notice[k][deleted_boundary(state, inp, k)].sum() for k in (0, 1)))
+    """Total noticeability of deleted boundary voxels over every form."""
+    n = len(state.lab)
+    return float(sum(inp.notice[k][deleted_boundary(state, inp, k)].sum() for k in range(n)))
 
 
 def postprocess(
@@ -164,13 +180,14 @@ def postprocess(
 
     checks = FormChecks(state, inp, size_m)
     score = _hole_score(state, inp)
-    before = tuple(int(deleted_boundary(state, inp, k).sum()) for k in (0, 1))
+    forms = range(len(state.lab))
+    before = tuple(int(deleted_boundary(state, inp, k).sum()) for k in forms)
     added, attempts, passes = 0, 0, 0
     while True:
         passes += 1
-        n_before = sum(int(deleted_boundary(state, inp, k).sum()) for k in (0, 1))
+        n_before = sum(int(deleted_boundary(state, inp, k).sum()) for k in forms)
         cands = []
-        for k in (0, 1):
+        for k in forms:
             vox = np.argwhere(deleted_boundary(state, inp, k))
             if len(vox) == 0:
                 continue
@@ -202,8 +219,8 @@ def postprocess(
                     state, score = trial, new_score
                     added += 1
                     break
-        n_after = sum(int(deleted_boundary(state, inp, k).sum()) for k in (0, 1))
+        n_after = sum(int(deleted_boundary(state, inp, k).sum()) for k in forms)
         if n_after >= n_before or (deadline is not None and time.monotonic() > deadline):
             break
-    after = tuple(int(deleted_boundary(state, inp, k).sum()) for k in (0, 1))
+    after = tuple(int(deleted_boundary(state, inp, k).sum()) for k in forms)
     return state, PostStats(before, after, added, attempts, passes)

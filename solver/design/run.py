@@ -12,9 +12,9 @@ from dissect.core.io import write_json_atomic
 from dissect.core.progress import Progress, ProgressBar, warn
 from dissect.render.preview import form_image
 from dissect.solver.outputs import write_run
-from dissect.solver.voxelize import form_names, voxelize_pair
+from dissect.solver.voxelize import form_names, voxelize_models
 
-from .designer import DesignResult, check_request, design_models
+from .designer import DesignResult, check_forms, check_request, design_models
 from .params import Params
 from .portfolio import PortfolioParams
 from .state import DELETED, Stats
@@ -34,6 +34,8 @@ def run_design(
     progress: Progress | None = None,
     portfolio: PortfolioParams | None = None,
     voxelized=None,
+    more_meshes=(),
+    up_more=(),
 ) -> DesignResult:
     """Voxelize, design and write DIR/puzzle.json, report.json and previews
     (or DIR/partial/ on failure). Raises InputError for bad input.
@@ -41,20 +43,28 @@ def run_design(
     `portfolio` with more than one job or a Ray cluster: seeds params.seed ..
     params.seed + jobs - 1 in parallel, one answer by its rule
     (design.portfolio). `voxelized`: the (a, b, vparams) of voxelize_pair when
-    the caller has them (the meshes are then not read)."""
+    the caller has them (the meshes are then not read). `more_meshes`: a third,
+    fourth ... shape (the planned design only), with the up axes `up_more` (one per
+    mesh; missing ones: ShapeParams' default)."""
     check_values(voxel_size_mm=voxel_size_mm, time_limit_s=params.time_limit_s)
-    a, b, vparams = voxelized or voxelize_pair(
-        mesh_a, mesh_b, resolution, up_a=up_a, up_b=up_b, names=tuple(form_names(mesh_a, mesh_b))
-    )
-    for m in (a, b):
+    meshes = [mesh_a, mesh_b, *more_meshes]
+    ups = [up_a, up_b, *up_axes(up_more, len(more_meshes))]
+    check_forms(len(meshes), params.method)
+    if voxelized:
+        a, b, vparams = voxelized[:3]
+        models = [a, b, *voxelized[3:]]
+    else:
+        models, vparams = voxelize_models(meshes, resolution, ups=ups, names=form_names(*meshes))
+    a, b, more = models[0], models[1], tuple(models[2:])
+    for m in models:
         for w in m.mesh.warnings:
             warn(w)
-    check_request(min(a.voxels, b.voxels), params.pieces)
+    check_request(min(m.voxels for m in models), params.pieces)
     meta = {
         "voxelization": {k: v for k, v in vparams.items() if k != "count_search"},
-        "meshes": [str(mesh_a), str(mesh_b)],
+        "meshes": [str(p) for p in meshes],
         "resolution": resolution,
-        "up": [up_a, up_b],
+        "up": ups,
     }
     if portfolio is not None and portfolio.many:
         from .portfolio import design_portfolio
@@ -68,8 +78,9 @@ def run_design(
             extra_meta=meta,
             quiet=quiet,
             progress=progress,
+            more=more,
         )
-        return _finish(res, (a, b), vparams, params, out_dir)
+        return _finish(res, models, vparams, params, out_dir)
     bar = ProgressBar("design", total=params.pieces, quiet=quiet)
 
     def on_progress(depth, stats):
@@ -87,10 +98,23 @@ def run_design(
             )
 
     res = design_models(
-        a, b, params, voxel_size_mm=voxel_size_mm, progress=on_progress, extra_meta=meta
+        a, b, params, voxel_size_mm=voxel_size_mm, progress=on_progress, extra_meta=meta, more=more
     )
     bar.close("done" if res.puzzle is not None else "failed")
-    return _finish(res, (a, b), vparams, params, out_dir)
+    return _finish(res, models, vparams, params, out_dir)
+
+
+def up_axes(given, n: int) -> list[str]:
+    """The up axes of the meshes after the first two: `given`, one per mesh; a
+    missing one is ShapeParams' default; more than n is an InputError."""
+    from dissect.core.specs import default_of
+
+    from .params import ShapeParams
+
+    given = list(given or ())
+    if len(given) > n:
+        raise InputError(f"`up_more` gives {len(given)} up axes for {n} further meshes")
+    return given + [default_of(ShapeParams, "up_a")] * (n - len(given))
 
 
 def _finish(res: DesignResult, models, vparams: dict, params: Params, out_dir) -> DesignResult:

@@ -1,6 +1,7 @@
 """The construction state shared by the solver's steps (sections 5.2-5.4).
 
-Two models k = 0, 1 (the paper's M^1, M^2) are voxel grids of their own dims.
+Two models k = 0, 1 (the paper's M^1, M^2), or more (the planned design's
+three or more forms), are voxel grids of their own dims.
 Each has a label grid with codes
     EMPTY   (-1)  outside the voxelized input,
     DELETED (-2)  removed by the solver (a hole when on the boundary),
@@ -8,7 +9,8 @@ Each has a label grid with codes
     1..i          extracted pieces P_1..P_i.
 A piece P_j maps model 0 to model 1 by a proper axis rotation plus an integer
 translation: p1 = rot @ p0 + t (Transform). Directions are indices into
-grid.DIR_NAMES; piece j moves out of model k along dirs[k].
+grid.DIR_NAMES; piece j moves out of model k along dirs[k]. With three or
+more models, `more` holds its maps model 0 -> model k for k >= 2.
 
 Also the types every designer shares (the paper's construction tree in
 design.search, the planned design, the seed portfolio, `dissect interlock`'s
@@ -54,35 +56,47 @@ class Transform:
 class PieceRecord:
     id: int
     T: Transform
-    dirs: tuple[int, int]  # extraction direction in model 0 and model 1
+    dirs: tuple[int, ...]  # extraction direction in model 0, model 1 (, model 2, ...)
     partners: tuple[int, int] = (0, 0)  # P_t per model (0: immobilized by R_i only)
+    more: tuple[Transform, ...] = ()  # model 0 -> model k for k = 2, 3, ... (three or more forms)
+
+    def to(self, k: int) -> Transform | None:
+        """The map model 0 -> model k (None for k = 0: the identity)."""
+        return None if k == 0 else self.T if k == 1 else self.more[k - 2]
+
+    def move(self, k: int, k2: int, p: np.ndarray) -> np.ndarray:
+        """Voxel p of model k -> the same voxel of the piece in model k2."""
+        a, b = self.to(k), self.to(k2)
+        p0 = p if a is None else a.inv(p)
+        return p0 if b is None else b.fwd(p0)
 
 
 @dataclass
 class Inputs:
     """What does not change during the search."""
 
-    occ: tuple[np.ndarray, np.ndarray]  # original models (bool)
-    notice: tuple[np.ndarray, np.ndarray]  # N(v), section 5.1
+    occ: tuple[np.ndarray, ...]  # original models (bool), two or more
+    notice: tuple[np.ndarray, ...]  # N(v), section 5.1
     m: int  # number of pieces wanted
     M: float  # desired voxels per piece
-    diag: tuple[float, float]  # bounding-box diagonals (voxels)
-    boundary: tuple[np.ndarray, np.ndarray]  # boundary voxels of the originals
+    diag: tuple[float, ...]  # bounding-box diagonals (voxels)
+    boundary: tuple[np.ndarray, ...]  # boundary voxels of the originals
 
 
-def make_inputs(occ0, occ1, notice0, notice1, m: int) -> Inputs:
+def make_inputs(occ0, occ1, notice0, notice1, m: int, more=()) -> Inputs:
     """The Inputs of a design of `m` pieces from two occupancy grids and their
-    noticeability N(v) (section 5.1); M is model 0's voxels per piece."""
-    occ = (occ0.astype(bool), occ1.astype(bool))
+    noticeability N(v) (section 5.1), plus `more` (occupancy, noticeability)
+    pairs of further forms; M is model 0's voxels per piece."""
+    occ = tuple(o.astype(bool) for o in (occ0, occ1, *(o for o, _ in more)))
     M = float(occ[0].sum()) / m
     diag = tuple(float(np.linalg.norm(o.shape)) for o in occ)
     return Inputs(
         occ,
-        (notice0.astype(float), notice1.astype(float)),
+        tuple(n.astype(float) for n in (notice0, notice1, *(n for _, n in more))),
         m,
         M,
         diag,
-        (boundary(occ[0]), boundary(occ[1])),
+        tuple(boundary(o) for o in occ),
     )
 
 
@@ -94,7 +108,7 @@ class State:
     align: Transform | None = None  # overlap alignment of R^1, R^2 (metrics, 5.1)
     # removal steps (piece id, direction) per form when the forms come apart in
     # different orders (the planned design); None: P_1 .. P_{n-1} in both
-    orders: tuple[list[tuple[int, int]], list[tuple[int, int]]] | None = None
+    orders: tuple[list[tuple[int, int]], ...] | None = None
 
     def remain(self, k: int) -> np.ndarray:
         return self.lab[k] == 0
