@@ -473,15 +473,15 @@ def form_names(*paths) -> list[str]:
     return names
 
 
-def voxelize_models(
-    paths, resolution: int, *, ups, names=None
-) -> tuple[list[VoxelModel], dict]:
+def voxelize_models(paths, resolution: int, *, ups, names=None) -> tuple[list[VoxelModel], dict]:
     """Two or more meshes at one pitch with (nearly) equal voxel counts (section 3,
     extended to three or more forms): two as voxelize_pair; with more, every mesh
-    after the first is scaled to the first one's volume and its scale fine-tuned
-    until its voxel count is within 0.5 % of the first one's (or the closest found,
-    at most 5 % off). `ups`: the up axis of each mesh. Returns the models and a dict
-    of parameters (pitch, scales per mesh relative to the first mesh's units, counts)."""
+    is scaled to the first one's volume and its scale fine-tuned until its voxel
+    count is within 0.5 % of the first one's; when one cannot get there (a cube's
+    count moves in jumps of whole shells), every other mesh is matched to that
+    one's count instead, and the closer of the two is kept (at most 5 % off).
+    `ups`: the up axis of each mesh. Returns the models and a dict of parameters
+    (pitch in the first mesh's units, each mesh's scale relative to them, counts)."""
     paths, ups = list(paths), list(ups)
     names = list(names or form_names(*paths))
     if len(paths) == 2:
@@ -498,30 +498,47 @@ def voxelize_models(
     pitch = max(float(m.extents.max()) * s for (m, _), s in zip(loaded, s0)) / resolution
     occ, org, amb = _classify(loaded[0][0], oracles[0], pitch)
     _check_inside(loaded[0][1], occ, amb)
+
+    def matched(target, fixed):
+        """Every mesh's (scale, count, occ, origin, ambiguity, tried) for `target`,
+        the meshes in `fixed` as they are."""
+        out = dict(fixed)
+        for k in range(len(paths)):
+            if k not in out:
+                out[k] = _match_count(loaded[k][0], oracles[k], pitch, s0[k], target)
+        return [out[k] for k in range(len(paths))]
+
+    def worst(res, target):
+        return max(abs(r[1] - target) / max(target, 1) for r in res)
+
     target = int(occ.sum())
-    models = [_model(names[0], loaded[0][1], oracles[0], pitch, ups[0], occ, org)]
-    scales, counts, tried = [1.0], [target], []
-    for k in range(1, len(paths)):
+    res = matched(target, {0: (1.0, target, occ, org, amb, [])})
+    if worst(res, target) > 0.005:
+        k = max(range(len(res)), key=lambda i: abs(res[i][1] - target))
+        t2 = res[k][1]
+        alt = matched(t2, {k: res[k]})
+        if worst(alt, t2) < worst(res, target) and all(r[4] <= MAX_AMBIGUOUS for r in alt):
+            res, target = alt, t2
+    models, scales, tried = [], [], []
+    for k, (sc, cnt, occ_k, org_k, amb_k, t_k) in enumerate(res):
         mesh, info = loaded[k]
-        s, cnt, occ_k, org_k, amb_k, t_k = _match_count(mesh, oracles[k], pitch, s0[k], target)
         _check_inside(info, occ_k, amb_k)
         diff = abs(cnt - target) / max(target, 1)
         if diff > 0.05:
             raise InputError(
-                f"the voxel counts of {names[0]} ({target}) and {names[k]} ({cnt}) differ by "
+                f"the voxel counts of {names[0]} ({res[0][1]}) and {names[k]} ({cnt}) differ by "
                 f"{100 * diff:.1f}% at resolution {resolution}; raise `resolution`"
             )
-        models.append(_model(names[k], info, oracles[k], pitch / s, ups[k], occ_k, org_k))
+        models.append(_model(names[k], info, oracles[k], pitch / sc, ups[k], occ_k, org_k))
         unit = loaded[0][1].unit / info.unit
-        scales.append(s * unit)
-        counts.append(cnt)
+        scales.append(sc * unit)
         tried.append([[float(a) * unit, float(o), int(c)] for a, o, c in t_k])
     params = {
         "resolution": resolution,
         "pitch": pitch * loaded[0][1].unit,
         "scales": scales,
         "voxels": [m.voxels for m in models],
-        "count_difference": max(abs(c - target) / max(target, 1) for c in counts),
+        "count_difference": worst(res, target),
         "count_search": tried,
     }
     return models, params

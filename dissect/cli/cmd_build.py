@@ -30,10 +30,9 @@ def run(args) -> int:
 
     from dissect.core.io import check_output_dir
     from dissect.pipeline import BuildParams, StageFailure, build
-
-    from . import speak_flags
     from dissect.solver.design.designer import check_forms
 
+    from . import speak_flags
     from .cmd_design import meshes_of, params_from_args, portfolio_from_args, resolve_up
     from .options import args_for
 

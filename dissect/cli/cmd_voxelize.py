@@ -1,24 +1,26 @@
-"""`dissect voxelize MESH_A [MESH_B] --resolution N [--up AXIS] [--json] -o DIR`."""
+"""`dissect voxelize MESH_A [MESH_B ...] --resolution N [--up AXIS] [--json] -o DIR`."""
 
 NAME = "voxelize"
-HELP = "voxelize one or two meshes into solid voxel models (two: equal volume, one pitch)"
+HELP = "voxelize meshes into solid voxel models (two or more: equal volume, one pitch)"
 DESCRIPTION = (
     "Voxelize meshes (OBJ, STL, PLY, OFF, GLB) into solid voxel models. A voxel belongs to the "
-    "model when its centre is inside the mesh (generalized winding number > 0.5). With two meshes "
-    "both are scaled to the same volume and voxelized at one pitch so the larger grid has about "
+    "model when its centre is inside the mesh (generalized winding number > 0.5). With two or "
+    "more meshes all are scaled to the same volume and voxelized at one pitch so the larger grid has about "
     "--resolution voxels along its longest side; their voxel counts are matched within 5%. "
     "Writes DIR/voxelization.json, DIR/<form>.npz (occupancy, noticeability) and DIR/<form>.png."
 )
 
 
-# the pair's up axes are set by the one --up option, given once or twice
-FLAGS = {"up_a": "--up", "up_b": "--up"}
+# the meshes' up axes are set by the one --up option, given once or once per mesh
+FLAGS = {"up_a": "--up", "up_b": "--up", "up_more": "--up", "up": "--up"}
 
 
 def configure(p):
     from . import options as opt
 
-    opt.positional(p, "meshes", "mesh file name", "one or two mesh files", "MESH", nargs="+")
+    opt.positional(
+        p, "meshes", "mesh file name", "one mesh file, or two or more", "MESH", nargs="+"
+    )
     opt.resolution(p, "voxels along the longest side of the larger grid")
     opt.up(
         p,
@@ -48,10 +50,8 @@ def run(args) -> int:
     from dissect.core.progress import warn
     from dissect.render.draw import render_occupancy
     from dissect.solver.design.params import ShapeParams
-    from dissect.solver.voxelize import form_names, voxelize_one, voxelize_pair
+    from dissect.solver.voxelize import form_names, voxelize_models, voxelize_one
 
-    if len(args.meshes) > 2:
-        raise InputError(f"give one or two meshes, not {len(args.meshes)}")
     ups = args.up or [ShapeParams.up_a]
     if len(ups) == 1:
         ups = ups * len(args.meshes)
@@ -62,15 +62,9 @@ def run(args) -> int:
         models = [voxelize_one(args.meshes[0], args.resolution, ups[0])]
         params = {"resolution": args.resolution, "pitch": models[0].pitch}
     else:
-        a, b, params = voxelize_pair(
-            args.meshes[0],
-            args.meshes[1],
-            args.resolution,
-            up_a=ups[0],
-            up_b=ups[1],
-            names=tuple(form_names(*args.meshes)),
+        models, params = voxelize_models(
+            args.meshes, args.resolution, ups=ups, names=form_names(*args.meshes)
         )
-        models = [a, b]
     for m in models:
         for w in m.mesh.warnings:
             warn(w)

@@ -304,7 +304,8 @@ class PlanFormula(ClauseBuilder):
                 g[tuple(self.vox[f][on].T)] = j + 1
             labs.append(g)
         dirs = [
-            [int(np.flatnonzero(val[self.D[f][j]])[0]) for j in range(self.m)] for f in range(self.n)
+            [int(np.flatnonzero(val[self.D[f][j]])[0]) for j in range(self.m)]
+            for f in range(self.n)
         ]
         orders = []
         for f in range(self.n):
@@ -319,7 +320,9 @@ class PlanFormula(ClauseBuilder):
             orders.append([(j + 1, dirs[f][j]) for j in seq[:-1]])
         pieces = []
         for j in range(self.m):
-            Ts = [o[int(np.flatnonzero(val[tv])[0])] for o, tv in zip(self.options[j], self.tvars[j])]
+            Ts = [
+                o[int(np.flatnonzero(val[tv])[0])] for o, tv in zip(self.options[j], self.tvars[j])
+            ]
             way = tuple(dirs[f][j] % 6 for f in range(self.n))
             pieces.append(PieceRecord(j + 1, Ts[0], way, more=tuple(Ts[1:])))
         return State(labs, pieces, orders=tuple(orders))
