@@ -514,7 +514,7 @@ def voxelize_models(paths, resolution: int, *, ups, names=None) -> tuple[list[Vo
                 f"the voxel counts of {names[0]} ({res[0][1]}) and {names[k]} ({cnt}) differ by "
                 f"{100 * diff:.1f}% at resolution {resolution}; raise `resolution`"
             )
-        models.append(_model(names[k], info, oracles[k], pitch / sc, ups[k], occ_k, org_k))
+        models.append(_model(names[k], info, oracles[k], pitch / sc, occ_k, org_k))
         unit = loaded[0][1].unit / info.unit
         scales.append(sc * unit)
         tried.append([[float(a) * unit, float(o), int(c)] for a, o, c in t_k])
