@@ -30,15 +30,7 @@ def add_solver_options(p):
         "before auto the default was z)",
     )
     opt.up(p, "--up-b", "up_b", "up axis of MESH_B (the same choices)")
-    p.add_argument(
-        "--up",
-        dest="up_list",
-        metavar="AXES",
-        type=opt.axis_list,
-        default=None,
-        help="up axes of all meshes, comma separated, one per mesh in order or one for all "
-        "(e.g. z,y,y for three meshes); instead of --up-a/--up-b",
-    )
+    opt.up_list(p)
     opt.seed(p, "random seed; the same seed gives the same puzzle")
     opt.time_limit(p)
     opt.voxel_size(p, "voxel edge in mm written to puzzle.json (fab's default size; at most 1000)")

@@ -212,6 +212,20 @@ def up(p, flag: str, dest: str, help: str, **kw) -> None:
     field_option(p, ShapeParams, "up_a", flag, dest=dest, metavar="AXIS", help=text, **kw)
 
 
+def up_list(p) -> None:
+    """--up AXES: the up axis of every mesh of a design (one for all, or one per
+    mesh in order), instead of --up-a/--up-b (cmd_design.resolve_up spreads it)."""
+    p.add_argument(
+        "--up",
+        dest="up_list",
+        metavar="AXES",
+        type=axis_list,
+        default=None,
+        help="up axes of all meshes, comma separated, one per mesh in order or one for all "
+        "(e.g. z,y,y for three meshes); instead of --up-a/--up-b",
+    )
+
+
 def seed(p, help: str, metavar: str | None = None) -> None:
     """--seed, the design's `seed` (0 .. 2^63 - 1); "{default}" in `help` is its default
     (argparse does not show a default of 0)."""
