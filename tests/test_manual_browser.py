@@ -130,12 +130,16 @@ function wheel() {
 }
 var acts = [function () {}, wheel, function () { drag("mouse", 60, 160); },
             function () { drag("touch", 200, 120); }, wheel];
-f.querySelector(".viewbar button").click();  // Pause
 var i = 0;
-(function next() {
+function next() {
   if (i > 0) sig();
   if (i === acts.length) return;
   acts[i++]();
+  setTimeout(next, 300);
+}
+(function start() {  // after the view's first frame: a loaded machine may draw it late
+  if (!f.getAttribute("data-frames")) return setTimeout(start, 50);
+  f.querySelector(".viewbar button").click();  // Pause
   setTimeout(next, 300);
 })();
 """
@@ -149,5 +153,6 @@ def test_drag_turns_and_wheel_zooms_after_a_click(cups):
     still, wheel_before_click, mouse, touch, wheel_after = json.loads(
         res["attrs"]["data-probe-turn"]
     )
+    assert still != 0  # drawn (a blank canvas hashes to 0)
     assert wheel_before_click == still  # the wheel scrolls the page until one clicks the view
     assert mouse != still and touch != mouse and wheel_after != touch
