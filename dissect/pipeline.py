@@ -63,6 +63,7 @@ class BuildParams:
     up_more: tuple[str, ...] = ()  # ShapeParams': the up axes of a third, fourth ... mesh
     voxel_size_mm: float = like(ShapeParams, "voxel_size_mm")
     clearance_mm: float | None = like(FabParams, "clearance_mm")
+    tile_thickness_mm: float | None = like(FabParams, "tile_thickness_mm")  # planar inputs only
     gif: bool = False
     portfolio: PortfolioParams = field(default_factory=lambda: _one_seed())
     sim: SimParams | None = None
@@ -142,6 +143,21 @@ def build(
         raise InputError(
             f"{what} must be below half a voxel: `voxel_size_mm` is {bp.voxel_size_mm:g} mm"
         )
+    if bp.tile_thickness_mm is not None:  # fab's rules, checked before the design runs
+        from dissect.solver.planar_input import is_planar_input
+
+        t = bp.tile_thickness_mm
+        if not is_planar_input(mesh_a):
+            raise InputError(
+                f"`tile_thickness_mm` ({t:g} mm) is for planar puzzles (2D inputs); "
+                f"{mesh_a} is a mesh"
+            )
+        from dissect.fab.fabparams import settle
+
+        fp = FabParams(
+            voxel_size_mm=bp.voxel_size_mm, clearance_mm=bp.clearance_mm, tile_thickness_mm=t
+        )
+        settle(fp, bp.voxel_size_mm, prof, planar=True)  # the clearance and labels in the tile
     if bp.sim is None and prof.fit_pressure_kpa is not None:
         # the printer's measured fit (docs/fab.md, "Calibrating the fit") for the sim
         bp = replace(bp, sim=SimParams(fit_pressure_kpa=float(prof.fit_pressure_kpa)))
@@ -248,7 +264,11 @@ def _stages(
             d.puzzle,
             bp.printer,
             out / "fab",
-            FabParams(voxel_size_mm=bp.voxel_size_mm, clearance_mm=bp.clearance_mm),
+            FabParams(
+                voxel_size_mm=bp.voxel_size_mm,
+                clearance_mm=bp.clearance_mm,
+                tile_thickness_mm=bp.tile_thickness_mm,
+            ),
             progress=cb,
         ),
     )

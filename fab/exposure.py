@@ -73,9 +73,12 @@ def run_length(voxels: np.ndarray, vox: np.ndarray, dirs: np.ndarray) -> np.ndar
     return out
 
 
-def face_set(piece, forms, voxel_size_mm: float, inset_mm: float) -> FaceSet:
+def face_set(
+    piece, forms, voxel_size_mm: float, inset_mm: float, z_mm: float | None = None
+) -> FaceSet:
     """All exterior faces of `piece` (dissect.core.puzzle.Piece) with their exposure
-    across `forms` (dissect.core.puzzle.Form, in the placements' order)."""
+    across `forms` (dissect.core.puzzle.Form, in the placements' order); `z_mm`: a
+    voxel's height when it differs from its width (a planar tile's thickness)."""
     vox, dirs = boundary_faces(piece.voxels)
     exposed = np.zeros(len(dirs), dtype=np.int64)
     for k, form in enumerate(forms):
@@ -88,5 +91,17 @@ def face_set(piece, forms, voxel_size_mm: float, inset_mm: float) -> FaceSet:
         qi = q[inside]
         other[inside] = form.labels[tuple(qi.T)] > 0
         exposed += ~other
-    wall = run_length(piece.voxels, vox, dirs) * voxel_size_mm - 2 * inset_mm
+    if z_mm is None:
+        wall = run_length(piece.voxels, vox, dirs) * voxel_size_mm - 2 * inset_mm
+    else:  # the wall behind a face runs along the face's axis: dirs // 2
+        pitch = np.array([voxel_size_mm, voxel_size_mm, z_mm], float)[dirs // 2]
+        wall = run_length(piece.voxels, vox, dirs) * pitch - 2 * inset_mm
     return FaceSet(vox, dirs, exposed, wall)
+
+
+def flat_faces(faces: FaceSet) -> FaceSet:
+    """The faces along +z and -z only: a planar tile's top and bottom."""
+    sel = faces.direction >= 4
+    return FaceSet(
+        faces.voxel[sel], faces.direction[sel], faces.exposed_forms[sel], faces.wall_mm[sel]
+    )

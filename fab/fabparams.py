@@ -37,6 +37,11 @@ class FabParams:
     sheet_width_mm: float = param(600.0, lo=20, hi=5000, unit="mm")
     sheet_height_mm: float = param(400.0, lo=20, hi=5000, unit="mm")
     kerf_mm: float = param(0.15, lo=0, hi=2, unit="mm")
+    # a planar puzzle's printed tiles: their thickness along +z (None: one voxel, as a
+    # voxel is wide); a spatial puzzle refuses it (fab.printjob.validate)
+    tile_thickness_mm: float | None = param(
+        None, kind=float, lo=0, hi=1000, lo_open=True, unit="mm"
+    )
 
     def __post_init__(self):
         check(self)
@@ -50,6 +55,14 @@ class FabSettings:
     clearance_mm: float
     labels: bool
     label_depth_mm: float
+    z_mm: float | None = None  # a voxel's height (a planar tile's thickness); None: voxel_mm
+
+    @property
+    def pitch(self) -> tuple[float, float, float]:
+        """A voxel's edges along x, y, z (mm): voxel_mm, voxel_mm and the z pitch.
+        Only a planar puzzle, whose rotations keep z along z, has z_mm != voxel_mm."""
+        z = self.voxel_mm if self.z_mm is None else self.z_mm
+        return (self.voxel_mm, self.voxel_mm, z)
 
     @property
     def inset_mm(self) -> float:
@@ -69,12 +82,20 @@ def clearance(params: FabParams, printer) -> tuple[float, str]:
     return c, what
 
 
-def settle(params: FabParams, puzzle_voxel_mm: float, printer) -> FabSettings:
+def settle(params: FabParams, puzzle_voxel_mm: float, printer, planar: bool = False) -> FabSettings:
     """The settings of a print job of a puzzle whose voxel edge is
-    `puzzle_voxel_mm` on `printer` (a fab.profiles.Printer). InputError for a
-    voxel size out of range, a clearance of half a voxel or more, or (with
-    labels) a label depth of half a voxel or more; messages name the
-    parameter, or where a value not given came from."""
+    `puzzle_voxel_mm` on `printer` (a fab.profiles.Printer); `planar`: a planar
+    puzzle (dissect.core.planar), the only kind that takes `tile_thickness_mm`.
+    InputError for a voxel size out of range, a tile thickness for a spatial
+    puzzle, a clearance of half a voxel (or half the tile thickness) or more,
+    or (with labels) a label depth of half a voxel (or half the tile) or more;
+    messages name the parameter, or where a value not given came from."""
+    t = params.tile_thickness_mm
+    if t is not None and not planar:
+        raise InputError(
+            f"`tile_thickness_mm` ({t:g} mm) is for planar puzzles; this puzzle is spatial "
+            "(its pieces are printed as voxels)"
+        )
     if params.voxel_size_mm is None:
         s, s_what = puzzle_voxel_mm, "the puzzle's voxel_size_mm"
         if not VOXEL_SIZE_MM.accepts(s):
@@ -90,4 +111,15 @@ def settle(params: FabParams, puzzle_voxel_mm: float, printer) -> FabSettings:
             f"`label_depth_mm` must be > 0 mm and below half a voxel, got {depth:g} mm "
             f"({s_what} is {s:g} mm)"
         )
-    return FabSettings(float(s), float(c), params.labels, float(depth))
+    if t is not None:
+        if c >= t / 2:
+            raise InputError(
+                f"{c_what} ({c:g} mm) must be below half the `tile_thickness_mm` ({t:g} mm)"
+            )
+        if params.labels and not depth < t / 2:
+            raise InputError(
+                f"`label_depth_mm` ({depth:g} mm) must be below half the `tile_thickness_mm` "
+                f"({t:g} mm)"
+            )
+    z = None if t is None else float(t)
+    return FabSettings(float(s), float(c), params.labels, float(depth), z)

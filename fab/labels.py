@@ -55,9 +55,10 @@ class LabelPlacement:
     height_mm: float = 0.0  # text height, filled in by `engrave`
     width_mm: float = 0.0
 
-    def frame(self, voxel_size_mm: float, inset_mm: float):
-        """(centre on the inset face (3,), right, up, normal) unit vectors, mm."""
-        s = voxel_size_mm
+    def frame(self, voxel_size_mm: float, inset_mm: float, z_mm: float | None = None):
+        """(centre on the inset face (3,), right, up, normal) unit vectors, mm;
+        `z_mm`: a voxel's height when not a cube (a planar tile's thickness)."""
+        s = voxel_size_mm if z_mm is None else np.array([voxel_size_mm, voxel_size_mm, z_mm])
         n = DIR_VECTORS[self.direction].astype(float)
         up = DIR_VECTORS[self.up].astype(float)
         right = np.cross(up, n)
@@ -131,16 +132,26 @@ class TextCutter:
             self._unit[text] = from_manifold(m)
         return self._unit[text]
 
-    def cutter(self, label: LabelPlacement, voxel_size_mm: float, inset_mm: float) -> SolidMesh:
-        """The solid to subtract: the text sized to the face's flat square,
-        from `depth_mm` below the face to OVERSHOOT above it. Sets
-        label.height_mm / width_mm."""
-        flat = voxel_size_mm - 2 * inset_mm
+    def cutter(
+        self,
+        label: LabelPlacement,
+        voxel_size_mm: float,
+        inset_mm: float,
+        z_mm: float | None = None,
+    ) -> SolidMesh:
+        """The solid to subtract: the text sized to the face's flat rectangle
+        (a square for cubic voxels; `z_mm`, a planar tile's thickness, is the
+        height of its side faces), from `depth_mm` below the face to
+        OVERSHOOT above it. Sets label.height_mm / width_mm."""
+        frame = label.frame(voxel_size_mm, inset_mm, z_mm)
+        if z_mm is None:
+            flat_w = flat_h = voxel_size_mm - 2 * inset_mm
+        else:  # the face's extent along the text's right and up (mm)
+            pitch = np.array([voxel_size_mm, voxel_size_mm, z_mm], float)
+            flat_w = float(np.abs(frame[1]) @ pitch) - 2 * inset_mm
+            flat_h = float(np.abs(frame[2]) @ pitch) - 2 * inset_mm
         mesh, label.width_mm, label.height_mm = self.text_solid(
-            label.text,
-            label.frame(voxel_size_mm, inset_mm),
-            (FILL * flat, FILL * flat),
-            label.depth_mm,
+            label.text, frame, (FILL * flat_w, FILL * flat_h), label.depth_mm
         )
         return mesh
 

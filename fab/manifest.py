@@ -105,6 +105,8 @@ def build(
     total_time = sum(times) if times and all(t is not None for t in times) else None
     total_vol = sum(p["volume_mm3"] for p in pieces)
     sliced = slicer_version is not None
+    # a planar puzzle's tiles of their own thickness (none: one voxel, and no key, as before)
+    tile = {} if settings.z_mm is None else {"tile_thickness_mm": settings.z_mm}
     return {
         "printer": printer.key,
         "printer_name": printer.name,
@@ -112,6 +114,7 @@ def build(
         "build_volume_mm": list(printer.build_volume_mm),
         "bed_margin_mm": printer.bed_margin_mm,
         "voxel_size_mm": settings.voxel_mm,
+        **tile,
         "clearance_mm": settings.clearance_mm,
         "labels": bool(settings.labels),
         "label_depth_mm": settings.label_depth_mm,

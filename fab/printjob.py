@@ -89,9 +89,12 @@ def assembled_names(form_names: list[str]) -> dict[str, str]:
     return out
 
 
-def placement_affine(rotation, translation, voxel_size_mm: float):
+def placement_affine(rotation, translation, voxel_size_mm):
     """(R, offset mm) taking piece-local mm to form mm: voxel v's cube
-    [v, v+1] goes to the cube of voxel R v + t."""
+    [v, v+1] goes to the cube of voxel R v + t. `voxel_size_mm`: a voxel's
+    edge, or its edges along x, y, z (3,) when it is not a cube (a planar
+    tile: R keeps z along +-z and x, y share the pitch, so R commutes with
+    the scaling)."""
     R = np.asarray(rotation, float)
     off = voxel_size_mm * (np.asarray(translation, float) + 0.5 * (1.0 - R @ np.ones(3)))
     return R, off
@@ -146,7 +149,7 @@ def validate(puzzle: Puzzle | str | Path, printer_name: str, out_dir, params: Fa
     inputs = [puzzle if isinstance(puzzle, (str, Path)) else None, slicer_config, printer_name]
     puzzle = _load_puzzle(puzzle)
     printer = profiles.load(printer_name)
-    settings = settle(params, puzzle.voxel_size_mm, printer)
+    settings = settle(params, puzzle.voxel_size_mm, printer, planar=is_planar(puzzle))
     user_ini = check_slicer_config(printer, slicer_config)
     check_output_dir(out_dir, inputs=inputs)
     return puzzle, printer, settings, user_ini
@@ -168,14 +171,19 @@ def check_slicer_config(printer, slicer_config):
 def _plan_pieces(puzzle: Puzzle, printer, fs: FabSettings, step) -> list[PieceJob]:
     """Solids, faces, stance and label per piece; InputError if one cannot fit."""
     s, c, h, depth = fs.voxel_mm, fs.clearance_mm, fs.inset_mm, fs.label_depth_mm
+    z = fs.z_mm
     usable = printer.usable_bed_mm
     height = printer.build_volume_mm[2]
     jobs, misfits = [], []
     for p in sorted(puzzle.pieces, key=lambda p: p.id):
-        job = PieceJob(p.id, p.voxels, inset_solid(p.voxels, s, h))
+        job = PieceJob(p.id, p.voxels, inset_solid(p.voxels, s, h, z))
         faces, d = None, depth
         if fs.labels:
-            faces = exposure.face_set(p, puzzle.forms, s, h)
+            faces = exposure.face_set(p, puzzle.forms, s, h, z)
+            if z is not None and z < s:
+                # a tile thinner than its cell: the id goes on a flat face (top or bed),
+                # where it is as large as on a cube's face; a side wall is lower than that
+                faces = exposure.flat_faces(faces)
             d = orient.effective_depth(faces, depth)
             if d < MIN_DEPTH_MM:
                 warn(
@@ -204,7 +212,7 @@ def _plan_pieces(puzzle: Puzzle, printer, fs: FabSettings, step) -> list[PieceJo
         names = ", ".join(str(m.id) for m in misfits if m is not j)
         raise InputError(
             f"piece {j.id} ({e[0]} x {e[1]} x {e[2]} voxels = {e[0] * s - c:g} x {e[1] * s - c:g} x "
-            f"{e[2] * s - c:g} mm) does not fit the build volume of {printer.name} ({X:g} x {Y:g} x "
+            f"{e[2] * (z or s) - c:g} mm) does not fit the build volume of {printer.name} ({X:g} x {Y:g} x "
             f"{Z:g} mm, {printer.bed_margin_mm:g} mm edge margin)"
             + (
                 f" (nor do pieces {names})"
@@ -222,6 +230,12 @@ def _plan_pieces(puzzle: Puzzle, printer, fs: FabSettings, step) -> list[PieceJo
     return jobs
 
 
+def _pitch(fs: FabSettings):
+    """A voxel's edge (mm), or its edges along x, y, z when a planar tile has a
+    thickness of its own (placement_affine takes either)."""
+    return fs.voxel_mm if fs.z_mm is None else np.array(fs.pitch)
+
+
 def _label_up(R: np.ndarray, face_dir: int) -> int:
     """Local direction of the text's up for a face, given the final rotation."""
     return orient.rotate_dir(R.T, up_direction(orient.rotate_dir(R, face_dir)))
@@ -229,7 +243,7 @@ def _label_up(R: np.ndarray, face_dir: int) -> int:
 
 def _gap_check(puzzle: Puzzle, jobs: list[PieceJob], fs: FabSettings) -> dict:
     """Smallest distance between two touching pieces in each assembled form (mm)."""
-    s, c = fs.voxel_mm, fs.clearance_mm
+    s, c = _pitch(fs), fs.clearance_mm
     by_id = {j.id: j for j in jobs}
     out = {}
     for k, form in enumerate(puzzle.forms):
@@ -270,9 +284,15 @@ def fabricate(
     puzzle, printer, fs, user_ini = validate(puzzle, printer_name, out_dir, params)
     slicer_config = params.slicer_config
     s, c, h = fs.voxel_mm, fs.clearance_mm, fs.inset_mm
+    sp = _pitch(fs)
     if s - c < printer.min_wall_mm:
         warn(
             f"voxels of {s:g} mm less the {c:g} mm clearance leave walls thinner than "
+            f"{printer.name}'s minimum wall of {printer.min_wall_mm:g} mm"
+        )
+    if fs.z_mm is not None and fs.z_mm - c < printer.min_wall_mm:
+        warn(
+            f"tiles of {fs.z_mm:g} mm less the {c:g} mm clearance are thinner than "
             f"{printer.name}'s minimum wall of {printer.min_wall_mm:g} mm"
         )
     exe = slicer.find() if (params.gcode and printer.sliceable) else None
@@ -308,7 +328,7 @@ def fabricate(
         solid = to_manifold(j.base)
         if j.label is not None:
             j.label.up = _label_up(j.rotation, j.label.direction)
-            cut = engrave(solid, cutter.cutter(j.label, s, h))
+            cut = engrave(solid, cutter.cutter(j.label, s, h, fs.z_mm))
             if cut.status().name != "NoError":  # manifold3d 4 raises on volume() of a failed result
                 raise RunFailure(
                     f"internal check failed: engraving piece {j.id} failed ({cut.status().name})"
@@ -345,7 +365,7 @@ def fabricate(
         for k, form in enumerate(puzzle.forms):
             objs = []
             for p in sorted(puzzle.pieces, key=lambda p: p.id):
-                R, off = placement_affine(p.placements[k].rotation, p.placements[k].translation, s)
+                R, off = placement_affine(p.placements[k].rotation, p.placements[k].translation, sp)
                 objs.append((names[p.id], meshes[p.id].transformed(R, off), piece_color(p.id)))
             write_bytes_atomic(
                 tmp / form_files[form.name], meshio.threemf_bytes(objs, f"{form.name} (assembled)")

@@ -137,19 +137,30 @@ def cells_to_mesh(cells: np.ndarray, lines: list[np.ndarray]) -> tuple[np.ndarra
     return verts, faces
 
 
-def inset_solid(voxels: np.ndarray, voxel_size_mm: float, inset_mm: float) -> SolidMesh:
+def inset_solid(
+    voxels: np.ndarray, voxel_size_mm: float, inset_mm: float, z_mm: float | None = None
+) -> SolidMesh:
     """The piece's voxels (local integer coordinates) as a closed mesh in mm
     with every exterior face moved inward by `inset_mm` (at least MIN_INSET_MM,
-    less than half a voxel)."""
+    less than half a voxel). `z_mm`: a voxel's height when it is not a cube
+    (a planar puzzle's tile thickness; voxel v then spans [v_z, v_z + 1] * z_mm
+    along z), None: voxel_size_mm. The inset is `inset_mm` on every face
+    either way: the slabs of the refined grid are cut in mm, not in voxels."""
     s = float(voxel_size_mm)
+    z = s if z_mm is None else float(z_mm)
     h = max(float(inset_mm), MIN_INSET_MM)
-    if not h < s / 2:
-        raise ValueError(f"inset {h} mm is not below half the voxel size {s} mm")
+    if not h < min(s, z) / 2:
+        raise ValueError(f"inset {h} mm is not below half the voxel size {min(s, z)} mm")
     occ = occupancy(voxels)
     cells = refined_cells(occ)
-    lines = [grid_lines(n, h / s) for n in occ.shape]
+    if z_mm is None:  # cubes: the one scale (byte-identical to the solids before z_mm)
+        lines = [grid_lines(n, h / s) for n in occ.shape]
+        verts, faces = cells_to_mesh(cells, lines)
+        return SolidMesh((verts - 1.0) * s, faces)  # undo the pad, voxel units -> mm
+    pitch = np.array([s, s, z])
+    lines = [grid_lines(n, h / p) for n, p in zip(occ.shape, pitch)]
     verts, faces = cells_to_mesh(cells, lines)
-    return SolidMesh((verts - 1.0) * s, faces)  # undo the pad, voxel units -> mm
+    return SolidMesh((verts - 1.0) * pitch, faces)
 
 
 def to_manifold(mesh: SolidMesh):

@@ -19,6 +19,7 @@ def configure(p):
     add_solver_options(p)
     opt.printer(p, "printer profile (see `dissect printers`)")
     opt.clearance(p, "gap between mating faces in mm (default: the printer profile's)")
+    opt.tile_thickness(p)
     from dissect.solver.countparams import CountParams
 
     opt.field_option(

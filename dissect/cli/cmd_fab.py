@@ -25,6 +25,7 @@ NOT_WITH_CALIBRATION = [
         "the calibration pegs are told apart by their engraved clearances",
     ),
     ("--no-verify", "no_verify", False, "there is no puzzle to verify"),
+    ("--tile-thickness", "tile_thickness_mm", None, "the calibration pegs are not tiles"),
 ]
 
 
@@ -83,6 +84,7 @@ def configure(p):
         metavar="MM",
         help="a planar puzzle's laser kerf in mm: the cut paths run half of it outside each tile",
     )
+    opt.tile_thickness(p)
     p.add_argument(
         "--slicer-config",
         default=None,
@@ -157,7 +159,13 @@ def run(args) -> int:
     print(
         f"wrote {args.output}: {t['pieces']} pieces on {t['plates']} plate"
         f"{'s' if t['plates'] != 1 else ''} for {manifest['printer_name']} "
-        f"(voxel {manifest['voxel_size_mm']:g} mm, clearance {manifest['clearance_mm']:g} mm)"
+        f"(voxel {manifest['voxel_size_mm']:g} mm, "
+        + (
+            f"tiles {manifest['tile_thickness_mm']:g} mm, "
+            if "tile_thickness_mm" in manifest
+            else ""
+        )
+        + f"clearance {manifest['clearance_mm']:g} mm)"
     )
     for pl in manifest["plates"]:
         extra = ""

@@ -262,6 +262,22 @@ def clearance(p, help: str) -> None:
     field_option(p, FabParams, "clearance_mm", "--clearance", metavar="MM", help=help)
 
 
+def tile_thickness(p) -> None:
+    """--tile-thickness MM, fab's `tile_thickness_mm` (None: one voxel)."""
+    from dissect.fab.fabparams import FabParams
+
+    field_option(
+        p,
+        FabParams,
+        "tile_thickness_mm",
+        "--tile-thickness",
+        metavar="MM",
+        help="a planar puzzle's printed tiles: their thickness in mm before the clearance "
+        "(every face moves in by half of it; default: one voxel, --voxel-size); a spatial "
+        "puzzle refuses it",
+    )
+
+
 def printer(p, help: str) -> None:
     """--printer NAME (required): a profile of `dissect printers` or a .toml path."""
     p.add_argument("--printer", required=True, metavar="NAME", help=help)
