@@ -146,6 +146,8 @@ def validate(printer_name, out_dir, params: FabParams):
     Messages name the parameter, or the printer profile a default came from."""
     if params.voxel_size_mm is not None:
         raise InputError("`voxel_size_mm` does not apply: the calibration pegs have a fixed size")
+    if params.tile_thickness_mm is not None:
+        raise InputError("`tile_thickness_mm` does not apply: the calibration pegs are not tiles")
     if not params.labels:
         raise InputError("`labels` cannot be off: the calibration pegs are told apart by them")
     printer = profiles.load(printer_name)

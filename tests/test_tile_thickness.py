@@ -145,6 +145,10 @@ def test_tile_thickness_refused_where_it_makes_no_sense(tmp_path, cli):
         settle(FabParams(tile_thickness_mm=1.0), S, printer, planar=True)
     with pytest.raises(InputError, match="tile_thickness_mm"):
         FabParams(tile_thickness_mm=0.0)
+    from dissect.fab import calibrate
+
+    with pytest.raises(InputError, match="tile_thickness_mm.*not tiles"):
+        calibrate("prusa-mk4", tmp_path / "cal", FabParams(tile_thickness_mm=T))
     path = Path(__file__).parent / "data" / "designed_cube5_8mm.json"  # a spatial puzzle
     r = cli("fab", path, "--printer", "prusa-mk4", "--tile-thickness", "3", "-o", tmp_path / "o")
     assert r.returncode == 2 and not (tmp_path / "o").exists()
