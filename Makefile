@@ -42,8 +42,12 @@ check-lock: $(UV)
 	$(UV) lock --check
 	$(UV) pip check --python $(BIN)/python
 
+# on both cores, a test file per worker (module fixtures built once): 6 min here
+# against 9 min 50 s on one core from a fresh clone (2026-12-20)
+PYTEST := -m pytest -n 2 --dist loadfile
+
 test: sync-test check-lock
-	$(BIN)/python -m pytest
+	$(BIN)/python $(PYTEST)
 
 # refresh uv.lock to the newest releases that pyproject.toml allows, then test them
 upgrade: $(UV)
@@ -57,11 +61,11 @@ test-latest: $(UV)
 	$(UV) pip install --quiet --python "$$d/venv/bin/python" --upgrade -e '.[dev,cluster]'; \
 	$(UV) pip check --python "$$d/venv/bin/python"; \
 	$(UV) pip list --python "$$d/venv/bin/python" | grep -E -i '^(manifold3d|trimesh|numpy|scipy|cadquery|python-sat|ortools|pybullet|libigl|pytest) '; \
-	"$$d/venv/bin/python" -m pytest -p no:cacheprovider
+	"$$d/venv/bin/python" $(PYTEST) -p no:cacheprovider
 
 # the suite without the tests marked slow (whole designs, fab runs, simulations)
 test-fast: sync-test
-	$(BIN)/python -m pytest -m "not slow"
+	$(BIN)/python $(PYTEST) -m "not slow"
 
 # ruff (lint + format check) and the import contracts of docs/architecture.md
 lint: sync-test
