@@ -413,10 +413,11 @@ def solve(
     the static check first: while a form is not steady, every other step
     re-solves the pieces around its weakest group, allowed `slack` more
     noticeable deletions, and is kept when the check's deficit falls (or stays
-    and the holes shrink). When the deficit has not fallen for half the
-    patience, the climb has stalled and the steps turn to the holes: a step
-    with fewer deletions is kept even if an unsteady form's deficit rises.
-    Either way a steady form is never traded for fewer holes."""
+    and the holes shrink). When no step has been kept for `patience` steps
+    (where the climb used to stop), the steps turn to the holes, with a
+    patience of their own: a step with fewer deletions is kept even if an
+    unsteady form's deficit rises. Either way a steady form is never traded
+    for fewer holes."""
     from pysat.card import ITotalizer
     from pysat.solvers import Solver
 
@@ -459,18 +460,22 @@ def solve(
         tot = ITotalizer(lits=f.cost, ubound=len(f.cost), top_id=f.top) if f.cost else None
         if tot is not None:
             s.append_formula(tot.cnf.clauses)
-        last_gain = last_climb = 0
+        last_gain = 0
+        turned = False  # the climb has stalled: the steps work on the holes
         for step in range(lns_steps):
             unsteady = verdict is not None and verdict.deficit > 0
+            # the climb stalls on pairs whose weak groups no neighbourhood
+            # repairs (bunny-cube: 50 steps, none kept, 40 % of the boundary
+            # lost); where the climb used to stop, the holes get their own patience
+            if unsteady and not turned and step - last_gain >= patience:
+                turned, last_gain = True, step
+            climbing = unsteady and not turned
             if step - last_gain >= patience or tot is None or (cost == 0 and not unsteady):
                 break
             if time.monotonic() > deadline:
                 stats.stopped_by_deadline = True
                 break
             stats.steps = step + 1
-            # the climb stalls on pairs whose weak groups no neighbourhood
-            # repairs (bunny-cube: 50 steps, none kept, 40 % of the boundary lost)
-            climbing = unsteady and step - last_climb < patience // 2
             if climbing and step % 2 == 0:
                 # around the group the fit holds worst, in the form that fails most
                 k = int(np.argmax(verdict.failing))
@@ -510,8 +515,6 @@ def solve(
                 if better:
                     val, cost, state = v2, c2, s2
                     if verdict is not None:
-                        if j2.deficit < verdict.deficit - 1e-9:
-                            last_climb = step + 1
                         verdict = j2
                         stats.steadiness.setdefault("trajectory", []).append(
                             (step + 1, round(verdict.deficit, 3), list(verdict.failing))
