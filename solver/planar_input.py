@@ -61,6 +61,7 @@ def is_planar_input(spec) -> bool:
 class _Info:
     path: str
     warnings: list[str] = field(default_factory=list)
+    up = None  # a 2D input lies in the plane: no up axis (the voxelizer's MeshInfo.up)
 
 
 @dataclass

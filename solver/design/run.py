@@ -127,7 +127,7 @@ def up_axes(given, n: int) -> list[str]:
 def _finish(res: DesignResult, models, vparams: dict, params: Params, out_dir) -> DesignResult:
     res.report["voxelization"] = vparams
     # 2D inputs (solver.planar_input) lie in the plane: no up axis to report
-    res.report["up"] = [up_entry(m) for m in models if getattr(m.mesh, "up", None) is not None]
+    res.report["up"] = [up_entry(m) for m in models if m.mesh.up is not None]
     if res.puzzle is not None and "steadiness" not in res.report:
         res.report["steadiness"] = steadiness.summary(None)  # nothing checked: say so
     write_run(
