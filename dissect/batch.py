@@ -4,18 +4,20 @@ processes or as Ray tasks, resumable, with a results table.
 JOBS.toml holds an optional `[defaults]` table and one `[[job]]` table per
 build, with the options of `dissect build` under their long names
 (`mesh_a`, `mesh_b`, `pieces`, `printer`, `resolution`, `up_a`, `up_b`,
-`seed`, `time_limit`, `voxel_size`, `method`, `clearance`, `gif`), `drops`
-(the simulator's drops per floor, 8) and an optional `name` (the job's
-folder). A list as the value of `pieces`, `seed` or `resolution` runs every
-value (a job per combination). Mesh paths are
-relative to the TOML file.
+`seed`, `time_limit`, `voxel_size`, `method`, `clearance`, `gif`,
+`tile_thickness`), `drops` (the simulator's drops per floor, 8) and an
+optional `name` (the job's folder). Instead of `mesh_a`, `mesh_b` (`up_a`,
+`up_b`) a job may list two or more shapes as `meshes` (with `up`: one axis,
+or one per shape); 3D meshes or 2D inputs (dissect.batch_forms). A list as
+the value of `pieces`, `seed` or `resolution` runs every value (a job per
+combination). Mesh paths are relative to the TOML file.
 
 Each job builds into DIR/<name>/ and ends with DIR/<name>/job.json (its
 options and outcome, written last): a job whose job.json exists with the
 same options is not redone, so an interrupted batch resumes where it
 stopped. DIR/summary.csv and the printed table list every job: valid (a
 verified puzzle), the deleted boundary voxels per form, steady (sim),
-seconds, and where it stopped.
+seconds, and where it stopped (a third, fourth ... form: more columns).
 
 On a cluster the driver voxelizes the meshes and the voxel models travel to
 the workers (the mesh files need not be on them); a worker builds into a
@@ -48,6 +50,8 @@ REQUIRED = ("mesh_a", "mesh_b", "pieces", "printer")
 ORDER = ("name", "mesh_a", "mesh_b", "pieces", "printer", "resolution", "up_a", "up_b", "seed")
 ORDER += ("time_limit", "voxel_size", "method", "clearance", "gif", "drops")
 EXPAND = ("pieces", "seed", "resolution")
+# options a job holds only when given (job.json of a job without them stays as it was)
+EXTRA = {"meshes": (list, None), "up": (list, "auto"), "tile_thickness": (float, None)}
 RECORD = "job.json"
 
 
@@ -71,6 +75,7 @@ def declared() -> dict:
         "clearance": (BuildParams, "clearance_mm"),
         "gif": (BuildParams, "gif"),
         "drops": (SimParams, "drops"),
+        "tile_thickness": (BuildParams, "tile_thickness_mm"),
     }
 
 
@@ -92,6 +97,7 @@ def options() -> dict:
 def _speak_keys(message: str) -> str:
     """A library message with each `parameter` named by its TOML key."""
     keys = {name: key for key, (_, name) in declared().items()}
+    keys["up_more"] = "up"
     return re.sub(r"`(\w+)`", lambda m: f"`{keys.get(m.group(1), m.group(1))}`", message)
 
 
@@ -110,7 +116,7 @@ def _check(job: dict, where: str) -> None:
 
     for key, (cls, name) in declared().items():
         spec = spec_of(cls, name, missing_ok=True)
-        v = job[key]
+        v = job.get(key)
         if spec is None or v is None or spec.accepts(v):
             continue
         if spec.choices:
@@ -123,7 +129,10 @@ def load_jobs(path) -> list[dict]:
     absolute mesh paths, a unique name). Raises InputError."""
     import tomllib
 
+    from dissect import batch_forms as forms
+
     kinds = options()
+    kinds_all = {**kinds, **EXTRA}
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
@@ -145,33 +154,47 @@ def load_jobs(path) -> list[dict]:
         where = f"{path} job {i}"
         merged = dict(defaults, **table)
         for key in merged:
-            if key not in kinds:
+            if key not in kinds_all:
                 hint = (
                     " (a batch runs its jobs in parallel, one seed each: give `workers` to the batch)"
                     if key in ("jobs", "portfolio", "cluster")
                     else ""
                 )
                 raise InputError(f"{where}: unknown option {key!r}{hint}")
-        for key in REQUIRED:
+        many = forms.listed(merged, where)
+        required = ("meshes", *REQUIRED[2:]) if many else REQUIRED
+        for key in required:
             if key not in merged:
                 raise InputError(f"{where}: {key} is missing")
         lists = {k: v if isinstance(v, list) else [v] for k, v in merged.items() if k in EXPAND}
         combos = list(itertools.product(*lists.values()))
         for combo in combos:
             job = {k: default for k, (_, default) in kinds.items()}
+            if many:  # the shapes in place of mesh_a, mesh_b; their axes in place of up_a, up_b
+                job = {
+                    ("meshes" if k == "mesh_a" else "up" if k == "up_a" else k): v
+                    for k, v in job.items()
+                    if k not in ("mesh_b", "up_b")
+                }
+                job["up"] = EXTRA["up"][1]
             job.update(merged)
             job.update(zip(lists, combo))
             for key, value in list(job.items()):
-                if value is not None:
-                    job[key] = _typed(key, value, where, kinds)
+                if value is not None and key not in forms.LIST_KEYS:
+                    job[key] = _typed(key, value, where, kinds_all)
             _check(job, where)
-            for key in ("mesh_a", "mesh_b"):
-                p = Path(job[key]).expanduser()
-                job[key] = str(p if p.is_absolute() else (path.parent / p).resolve())
+            if many:
+                forms.read_list(job, where, path.parent)
+            else:
+                forms.resolve_pair(job, path.parent)
+            try:
+                forms.check(job)
+            except InputError as exc:
+                raise InputError(f"{where}: {_speak_keys(str(exc))}") from None
             varied = [k for k in EXPAND if len(lists.get(k, [])) > 1]
             if job["name"] is None:
                 job["name"] = (
-                    f"{Path(job['mesh_a']).stem}-{Path(job['mesh_b']).stem}-m{job['pieces']}"
+                    f"{forms.default_name(job)}-m{job['pieces']}"
                     f"-r{job['resolution']}-s{job['seed']}"
                 )
             elif varied:
@@ -191,13 +214,16 @@ def load_jobs(path) -> list[dict]:
 
 def _params(job):
     """The BuildParams of a job."""
+    from dissect.batch_forms import build_ups
     from dissect.pipeline import BuildParams
     from dissect.sim.simparams import SimParams
     from dissect.solver.design.params import Params
 
     by = {BuildParams: {}, Params: {}, SimParams: {}}
     for key, (cls, name) in declared().items():
-        by[cls][name] = job[key]
+        if key in job:  # a list-form job has no up_a, up_b; tile_thickness only when given
+            by[cls][name] = job[key]
+    by[BuildParams].update(build_ups(job))
     return BuildParams(
         design=Params.default(**by[Params]),
         printer=job["printer"],
@@ -240,6 +266,7 @@ def _record(job: dict, res, failure) -> dict:
 def run_job(report, job: dict, out_dir: str, voxelized=None, pack: bool = False) -> dict:
     """One build (runs in a worker). With pack, the build goes to a temporary
     folder returned as tar bytes under "pack" (a worker on another machine)."""
+    from dissect.batch_forms import shapes
     from dissect.pipeline import BuildResult, StageFailure, build
 
     def watch(stage, done, total, note):
@@ -250,14 +277,16 @@ def run_job(report, job: dict, out_dir: str, voxelized=None, pack: bool = False)
         failure = None
         t = time.perf_counter()
         try:
+            specs = shapes(job)[0]
             res = build(
-                job["mesh_a"],
-                job["mesh_b"],
+                specs[0],
+                specs[1],
                 _params(job),
                 out,
                 quiet=True,
                 voxelized=voxelized,
                 watch=watch,
+                more_meshes=tuple(specs[2:]),
             )
         except StageFailure as exc:
             failure = exc
@@ -296,7 +325,9 @@ def check_batch_dir(out, jobs: list[dict], inputs=()) -> Path:
     written into, not replaced (a batch resumes there), so it must be a new or
     empty folder or an earlier batch's (summary.csv or a job's folder); each
     job's folder DIR/<job> is replaced whole, so it gets the checks of a
-    build's output folder (it must not hold an input: a mesh, the jobs file)."""
+    build's output folder (it must not hold an input: a mesh, the jobs file;
+    a 2D primitive is no file)."""
+    from dissect.batch_forms import files
     from dissect.core.io import check_output_dir
 
     out = Path(out)
@@ -310,7 +341,7 @@ def check_batch_dir(out, jobs: list[dict], inputs=()) -> Path:
                 "choose a new or empty folder"
             )
     for job in jobs:
-        check_output_dir(out / job["name"], inputs=[job["mesh_a"], job["mesh_b"], *inputs])
+        check_output_dir(out / job["name"], inputs=[*files(job), *inputs])
     return out
 
 
@@ -338,15 +369,16 @@ COLUMNS = [
 ]
 
 
-def _row(rec: dict) -> dict:
-    forms = list(rec.get("holes", {}).items()) + [(None, None)] * 2
+def _row(rec: dict, n: int = 2) -> dict:
+    from dissect.batch_forms import _letter
+
+    forms = list(rec.get("holes", {}).items()) + [(None, None)] * n
+    row = {"job": rec["job"], "valid": rec["valid"]}
+    for k in range(n):
+        row[f"form_{_letter(k)}"] = forms[k][0]
+        row[f"holes_{_letter(k)}_percent"] = forms[k][1] and forms[k][1]["percent"]
     return {
-        "job": rec["job"],
-        "valid": rec["valid"],
-        "form_a": forms[0][0],
-        "holes_a_percent": forms[0][1] and forms[0][1]["percent"],
-        "form_b": forms[1][0],
-        "holes_b_percent": forms[1][1] and forms[1][1]["percent"],
+        **row,
         "steady": rec.get("steady"),
         "seconds": rec.get("seconds"),
         "stopped": rec.get("stopped"),
@@ -355,11 +387,15 @@ def _row(rec: dict) -> dict:
 
 
 def summary_csv(records: list[dict]) -> str:
+    """COLUMNS, and form_c, holes_c_percent ... when a job has a third form ..."""
+    from dissect.batch_forms import columns
+
+    n = max([2, *(len(r.get("holes", {})) for r in records)])
     buf = io.StringIO()
-    w = csv.DictWriter(buf, COLUMNS, lineterminator="\n")
+    w = csv.DictWriter(buf, columns(COLUMNS, n), lineterminator="\n")
     w.writeheader()
     for rec in records:
-        row = _row(rec)
+        row = _row(rec, n)
         w.writerow(
             {
                 k: "" if v is None else ("yes" if v is True else "no" if v is False else v)
@@ -433,17 +469,10 @@ def run_batch(
         with open_pool(workers or usable_cores(), cluster, task_timeout=timeout) as pool:
             for job in todo:
                 if cluster:
-                    from dissect.solver.voxelize import form_names, voxelize_pair
+                    from dissect.batch_forms import voxelize
 
                     try:
-                        vox = voxelize_pair(
-                            job["mesh_a"],
-                            job["mesh_b"],
-                            job["resolution"],
-                            up_a=job["up_a"],
-                            up_b=job["up_b"],
-                            names=tuple(form_names(job["mesh_a"], job["mesh_b"])),
-                        )
+                        vox = voxelize(job)
                     except InputError as exc:  # the job fails as `build` would, on the driver
                         from dissect.pipeline import BuildResult, StageFailure
 

@@ -17,6 +17,7 @@ LIBRARY = [
     "dissect/render",
     "dissect/pipeline.py",
     "dissect/batch.py",
+    "dissect/batch_forms.py",
     "solver",
     "fab",
     "sim",
