@@ -272,13 +272,26 @@ def step(
             # as rigid as that floor for this step
             v[P, 2] = 0.0
         else:
+            # The blanket's spring and damper act on the sheet implicitly
+            # (backward Euler, the force at the end of the step): explicitly, the
+            # damper's c dt / m_s is about 10 at 1 ms for a sheet of 1 % of the
+            # puzzle, far past the explicit limit of 2, and the kicks it left to
+            # the contacts moved the first pieces to touch by an amount in
+            # proportion to the step (docs/sim.md, "The blanket, integrated
+            # implicitly"). Contact impulses then meet the sheet's inertia
+            # together with the spring's and damper's, m_s + c dt + k dt^2.
             squeeze = rest_z - pz
-            f = 0.0
+            vz = v[P, 2]
+            m_eff = m_s
+            new = vz - gravity * dt
             if squeeze > 0:
-                c = c_out if v[P, 2] > 0 else c_in
-                f = max(0.0, k_b * squeeze - c * v[P, 2])
-            v[P, 2] += dt * (f / m_s - gravity)
-            im3[P, 2] = 1.0 / m_s  # the sheet gives way only vertically
+                c = c_out if vz > 0 else c_in
+                m_imp = m_s + c * dt + k_b * dt * dt
+                v_imp = (m_s * vz + dt * (k_b * squeeze - m_s * gravity)) / m_imp
+                if k_b * (squeeze - dt * v_imp) - c * v_imp > 0.0:  # a blanket only pushes
+                    new, m_eff = v_imp, m_imp
+            v[P, 2] = new
+            im3[P, 2] = 1.0 / m_eff  # the sheet gives way only vertically
     # ------------------------------------------------------------ normal rows
     M = N + C
     ra_ = np.empty(3)

@@ -192,3 +192,39 @@ def test_a_resting_assembly_does_not_creep():
         assert out.stopped_s >= 2.0
         mot = relative_motion(vox, out.poses, model.voxel_mm)
         assert max(m["displacement_voxels"] for m in mot.values()) < 0.03, kind
+
+
+def _blanket_landing(dt: float, sheet_ratio: float) -> float:
+    """Peak deceleration plus gravity (g) of a 5x5x5 block of two slabs (10 mm
+    voxels, 155 g) landing flat on the blanket from 80 cm, from the change of
+    its centre of mass's velocity per step over the first 0.1 s."""
+    g = np.ones((5, 5, 5), int)
+    g[:, :, 3:] = 2
+    model = build_form(samples.make_puzzle(g, name="block"), 0, SimParams(
+        time_step_s=dt, blanket_sheet_mass_ratio=sheet_ratio))
+    R = np.eye(3)
+    with World(model, dt) as w:
+        w.add_soft_floor(scenarios.footprint_mm2(model))
+        w.add_pieces(R, scenarios.placement(model, R, scenarios.DROP_START_MM))
+        w.set_velocity([0.0, 0.0, -np.sqrt(2 * 9806.65 * (800 - scenarios.DROP_START_MM))])
+        m = 1.0 / w.inv_m
+        v_prev, peak = (m @ w.v[:, 2]) / m.sum(), 0.0
+        for _ in range(int(round(0.1 / dt))):
+            w.step()
+            v = (m @ w.v[:, 2]) / m.sum()
+            peak = max(peak, (v - v_prev) / dt / 9806.65 + 1.0)
+            v_prev = v
+    return peak
+
+
+def test_the_blanket_stops_a_block_as_its_spring_damper_does_even_with_a_very_light_sheet():
+    """The blanket's spring and damper act on its sheet implicitly: with a
+    sheet of 0.1 % of the block's mass (the damper's c dt / m = 80 at 1 ms),
+    the landing still peaks within 5 % of the one-degree-of-freedom model at
+    1 ms and at 0.25 ms. (Integrated explicitly it peaked at 45.1 g at 1 ms,
+    17 % over the model's 38.6 g.)"""
+    from dissect.core.protocol import Protocol, blanket_peak_g
+
+    ref = blanket_peak_g(0.155, 2500.0, Protocol())
+    for dt in (0.001, 0.00025):
+        assert abs(_blanket_landing(dt, 0.001) / ref - 1.0) < 0.05, dt
