@@ -11,7 +11,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from dissect.core.protocol import Protocol, blanket_peak_g, footprint_mm2, form_mass_kg
+from dissect.core.protocol import (
+    Protocol,
+    blanket_peak_g,
+    drop_required_g,
+    footprint_mm2,
+    form_mass_kg,
+)
 from dissect.core.protocol import shake_peak_g as _shake_peak_g
 from dissect.core.protocol import static_loads as _static_loads
 from dissect.core.statics import check
@@ -32,6 +38,7 @@ def protocol(p: SimParams) -> Protocol:
         blanket_stiffness_pa_per_m=p.blanket_stiffness_pa_per_m,
         blanket_damping_pa_s_per_m=p.blanket_damping_pa_s_per_m,
         blanket_thickness_mm=p.blanket_thickness_mm,
+        tolerance_voxels=p.tol_voxels,
     )
 
 
@@ -44,7 +51,8 @@ def static_report(model: FormModel, tests) -> dict:
         t["load_size_g"] = float(round(float(np.linalg.norm(ld.load_g)), 2))
     if "drop" in tests:
         mass = form_mass_kg(model.labels, model.voxel_mm, pr)
-        peak = blanket_peak_g(mass, footprint_mm2(model.labels, model.voxel_mm), pr)
-        rep["blanket_peak_g"] = float(round(peak, 2))
+        area = footprint_mm2(model.labels, model.voxel_mm)
+        rep["blanket_peak_g"] = float(round(blanket_peak_g(mass, area, pr), 2))
+        rep["drop_required_g"] = float(round(drop_required_g(mass, area, model.voxel_mm, pr), 2))
     rep["shake_peak_g"] = float(round(_shake_peak_g(pr), 3))
     return rep

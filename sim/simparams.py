@@ -65,7 +65,7 @@ class SimParams:
         0.01  # the blanket's top layer that moves with the object, x its mass
     )
     # verdict and early stops
-    tol_voxels: float = param(0.25, lo=0, lo_open=True, unit="voxels")
+    tol_voxels: float = param(_P.tolerance_voxels, lo=0, lo_open=True, unit="voxels")
     tol_degrees: float = param(5.0, lo=0, lo_open=True, unit="deg")
     rest_speed_mm_s: float = 20.0  # slower than this (and the verdict steady for 0.1 s): at rest
     broken_voxels: float = 2.0  # a piece this far off: the test has failed, stop

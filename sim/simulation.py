@@ -222,9 +222,12 @@ def static_failure_line(t: dict) -> str:
     where = {"hand": "in the hand", "table": "on the table"}.get(
         t["support"], f"landing on its {t['support']} side"
     )
+    if t["support"] in ("hand", "table"):
+        need = f"a load of {t['load_size_g']:.2f} g"
+    else:  # a landing: the capacity that keeps a piece's slide within the tolerance
+        need = f"a landing that needs {t['load_size_g']:.2f} g to slide less than the tolerance"
     return (
-        f"static {t['test']}: {where}, contact forces balance {t['capacity_g']:.2f} g along "
-        f"a load of {t['load_size_g']:.2f} g"
+        f"static {t['test']}: {where}, contact forces balance {t['capacity_g']:.2f} g along {need}"
     )
 
 

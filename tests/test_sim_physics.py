@@ -200,8 +200,11 @@ def _blanket_landing(dt: float, sheet_ratio: float) -> float:
     its centre of mass's velocity per step over the first 0.1 s."""
     g = np.ones((5, 5, 5), int)
     g[:, :, 3:] = 2
-    model = build_form(samples.make_puzzle(g, name="block"), 0, SimParams(
-        time_step_s=dt, blanket_sheet_mass_ratio=sheet_ratio))
+    model = build_form(
+        samples.make_puzzle(g, name="block"),
+        0,
+        SimParams(time_step_s=dt, blanket_sheet_mass_ratio=sheet_ratio),
+    )
     R = np.eye(3)
     with World(model, dt) as w:
         w.add_soft_floor(scenarios.footprint_mm2(model))
@@ -225,6 +228,6 @@ def test_the_blanket_stops_a_block_as_its_spring_damper_does_even_with_a_very_li
     17 % over the model's 38.6 g.)"""
     from dissect.core.protocol import Protocol, blanket_peak_g
 
-    ref = blanket_peak_g(0.155, 2500.0, Protocol())
+    ref = blanket_peak_g(0.155, 2500.0, Protocol()) + 1.0  # deceleration plus gravity
     for dt in (0.001, 0.00025):
         assert abs(_blanket_landing(dt, 0.001) / ref - 1.0) < 0.05, dt

@@ -44,8 +44,47 @@ def test_the_protocol_is_the_sims():
     from dissect.sim.model import SimParams
 
     assert protocol(SimParams()) == Protocol()
-    # a solid 5x5x5 block of 8 mm voxels: 79 g over 1600 mm^2 peaks near 44 g on the blanket
-    assert 40 < blanket_peak_g(0.0794, 1600.0, Protocol()) < 48
+    # a solid 5x5x5 block of 8 mm voxels: 79 g over 1600 mm^2 decelerates at up to ~42 g
+    assert 39 < blanket_peak_g(0.0794, 1600.0, Protocol()) < 47
+
+
+def test_newmark_slide_of_a_step_overload_is_the_closed_form():
+    """A block holding c g under a load of L g for T s slides 1/2 (L - c) g T^2
+    while overloaded and then, at rest under 1 g, stops over v^2 / (2 (c - 1) g)."""
+    from dissect.core.protocol import G_MM_S2, newmark_slide_mm
+
+    dt, T, L, c = 1e-5, 0.004, 50.0, 40.0
+    loads = np.full(int(round(T / dt)), L)
+    v = (L - c) * G_MM_S2 * T
+    want = 0.5 * (L - c) * G_MM_S2 * T**2 + v * v / (2 * (c - 1) * G_MM_S2)
+    assert abs(newmark_slide_mm(loads, dt, c) / want - 1) < 0.01
+    assert newmark_slide_mm(loads, dt, L) == 0.0  # holding the peak, nothing slides
+    assert newmark_slide_mm(loads, dt, 0.5) == float("inf")  # not even its weight
+
+
+def test_a_drop_asks_for_the_capacity_whose_slide_is_the_tolerance():
+    """The flat landings' static load: below the blanket's peak (a few milliseconds
+    of overload move a piece less than the tolerance), and a piece holding it
+    slides the tolerance within 1 %."""
+    from dissect.core.protocol import (
+        blanket_history,
+        drop_required_g,
+        footprint_mm2,
+        form_mass_kg,
+        newmark_slide_mm,
+    )
+
+    p = Protocol()
+    block, vox = np.ones((5, 5, 5), int), 8.0
+    m, area = form_mass_kg(block, vox, p), footprint_mm2(block, vox)
+    need = drop_required_g(m, area, vox, p)
+    peak = blanket_peak_g(m, area, p) + 1.0
+    assert 0.7 * peak < need < peak
+    loads, dt = blanket_history(m, area, p)
+    tol = p.tolerance_voxels * vox
+    assert newmark_slide_mm(loads, dt, need) <= tol < newmark_slide_mm(loads, dt, need - 0.05)
+    loads_g = [ld.load_g for ld in static_loads(block, vox, p, ("drop",))]
+    assert sorted(round(float(np.abs(v).max()), 6) for v in loads_g) == [round(need, 6)] * 6
 
 
 def test_postprocess_keeps_what_keep_refuses():

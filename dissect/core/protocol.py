@@ -15,8 +15,13 @@ load on every piece, in g (gravity is (0, 0, -1)):
 * `shake-table-{x,y,z}{+,-}`: standing on a table; gravity plus the table's
   peak, horizontally no more than mu g (beyond that the whole form slides on
   the table), vertically only downwards (faster than 1 g up the form flies);
-* `drop-{x,y,z}{+,-}`: landing flat on that side onto the blanket; gravity plus
-  the blanket's peak deceleration for this form (`blanket_peak_g`).
+* `drop-{x,y,z}{+,-}`: landing flat on that side onto the blanket; the load
+  the blanket's deceleration plus gravity puts on the pieces over the landing
+  (`blanket_history`, peaking at `blanket_peak_g` + 1 g), held when a piece
+  whose hold is that capacity slides less than the verdict's tolerance
+  (`tolerance_voxels`, as the simulation judges a drop) by Newmark's
+  sliding-block estimate (`newmark_slide_mm`): the load's size is the
+  smallest capacity that does (`drop_required_g`).
 
 Units: g, mm, kg, s; +z up.
 """
@@ -51,6 +56,9 @@ class Protocol:
     blanket_stiffness_pa_per_m: float = 8.0e5
     blanket_damping_pa_s_per_m: float = 5.0e3  # while it is being squeezed
     blanket_thickness_mm: float = 25.0
+    # a piece further than this from its place has come apart (the simulation's
+    # verdict, and the slide a drop's static counterpart allows)
+    tolerance_voxels: float = 0.25
 
     def material(self, voxel_mm: float):
         """The statics' Material (dissect.core.statics) at voxels of `voxel_mm`."""
@@ -73,23 +81,71 @@ def footprint_mm2(labels, voxel_mm: float) -> float:
     return float((ext[0] * ext[1] + ext[1] * ext[2] + ext[0] * ext[2]) / 3)
 
 
-def blanket_peak_g(mass_kg: float, footprint: float, p: Protocol) -> float:
-    """Peak deceleration (g) of a rigid body of `mass_kg` over `footprint` mm^2
-    landing on the blanket from `drop_height_m`: the blanket's spring-damper per
-    m^2 of footprint, integrated until the body stops or the blanket is squeezed
-    through (then the spring's force at full squeeze; the hard floor's impact
-    beneath is not a load a static check can hold, the dynamic test judges it)."""
+def blanket_history(mass_kg: float, footprint: float, p: Protocol):
+    """The load (g) on a rigid body of `mass_kg` over `footprint` mm^2 landing
+    flat on the blanket from `drop_height_m`, every 10 us from the touch until
+    the body stops or the blanket is squeezed through: the blanket's force
+    over the body's weight (its deceleration plus gravity), from its
+    spring-damper per m^2 of footprint. Returns (loads, step s). (Squeezed
+    through, the hard floor's impact beneath is not a load a static check can
+    hold; the dynamic test judges it.)"""
+    import numpy as np
+
     area = footprint * 1e-6
     k = p.blanket_stiffness_pa_per_m * area  # N/m = mN/mm
     c = p.blanket_damping_pa_s_per_m * area  # N s/m = mN s/mm
     v = math.sqrt(2 * G_MM_S2 * p.drop_height_m * 1000.0)  # mm/s, downwards
-    x, dt, peak = 0.0, 1e-5, 0.0
+    x, dt, out = 0.0, 1e-5, []
     while v > 0 and x < p.blanket_thickness_mm:
         f = k * x + c * v  # mN, upwards
-        peak = max(peak, f / mass_kg)
+        out.append(f / mass_kg / G_MM_S2)
         v -= (f / mass_kg - G_MM_S2) * dt
         x += v * dt
-    return peak / G_MM_S2
+    return np.array(out), dt
+
+
+def blanket_peak_g(mass_kg: float, footprint: float, p: Protocol) -> float:
+    """Peak deceleration (g) of that landing (`blanket_history`; the load on
+    the pieces peaks at this plus 1 g of gravity)."""
+    loads, _ = blanket_history(mass_kg, footprint, p)
+    return float(loads.max()) - 1.0 if len(loads) else 0.0
+
+
+def newmark_slide_mm(loads, dt: float, capacity_g: float) -> float:
+    """How far (mm) a block that holds `capacity_g` slides relative to the body
+    under the load history `loads` (g, every `dt` s), by Newmark's rigid-plastic
+    sliding block (Newmark 1965, Geotechnique 15(2)): while the load exceeds
+    the capacity, or the block still moves, the excess accelerates it; after
+    the history (the body at rest, 1 g) it stops at (capacity - 1) g."""
+    v = d = 0.0
+    for L in loads:
+        a = (L - capacity_g) * G_MM_S2
+        if v > 0 or a > 0:
+            v = max(0.0, v + a * dt)
+            d += v * dt
+    if v > 0:
+        d = d + v * v / (2 * (capacity_g - 1) * G_MM_S2) if capacity_g > 1 else math.inf
+    return d
+
+
+def drop_required_g(mass_kg: float, footprint: float, voxel_mm: float, p: Protocol) -> float:
+    """The smallest capacity (g) along a flat landing's load with which a piece
+    slides less than `tolerance_voxels` in that landing (bisection to 0.01 g;
+    at most the load's peak, where nothing slides)."""
+    loads, dt = blanket_history(mass_kg, footprint, p)
+    if not len(loads):
+        return 1.0
+    tol = p.tolerance_voxels * voxel_mm
+    lo, hi = 1.0, float(loads.max())
+    if newmark_slide_mm(loads, dt, lo) <= tol:
+        return lo
+    while hi - lo > 0.01:
+        mid = 0.5 * (lo + hi)
+        if newmark_slide_mm(loads, dt, mid) <= tol:
+            hi = mid
+        else:
+            lo = mid
+    return hi
 
 
 def form_mass_kg(labels, voxel_mm: float, p: Protocol) -> float:
@@ -124,9 +180,11 @@ def static_loads(labels, voxel_mm: float, p: Protocol, tests=("shake", "drop")) 
                     Load(f"shake-table-{name}{'+' if sign > 0 else '-'}", "table", tuple(v))
                 )
     if "drop" in tests:
-        peak = blanket_peak_g(form_mass_kg(labels, voxel_mm, p), footprint_mm2(labels, voxel_mm), p)
+        need = drop_required_g(
+            form_mass_kg(labels, voxel_mm, p), footprint_mm2(labels, voxel_mm), voxel_mm, p
+        )
         for d, name in enumerate(SIDES):
             v = np.zeros(3)
-            v[d // 2] = (peak + 1.0) if d % 2 == 0 else -(peak + 1.0)
+            v[d // 2] = need if d % 2 == 0 else -need
             loads.append(Load(f"drop-{name[1]}{name[0]}", name, tuple(v)))
     return loads
