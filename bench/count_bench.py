@@ -110,12 +110,7 @@ def run_burrtxt(exe: str, path: Path, k: int, form, ids, classes, timeout: float
     wall = time.perf_counter() - t
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     m = re.search(r"(\d+) assemblies and (\d+) solutions found with (\d+) iterations", r.stdout)
-    found = []
-    for g in burrtxt_assemblies(r.stdout, form.dims):
-        lab = np.zeros_like(g)
-        for i, pid in enumerate(ids):
-            lab[g == i + 1] = pid
-        found.append(lab)
+    found = burrtxt_assemblies(r.stdout, form.dims, ids)
     return {
         "assemblies": int(m.group(1)) if m else None,
         "solutions": int(m.group(2)) if m else None,

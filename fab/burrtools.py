@@ -220,14 +220,15 @@ def xmpuzzle_bytes(puzzle: Puzzle, source: str = "") -> bytes:
     return gzip.compress(xml_text(puzzle, source).encode("utf-8"), compresslevel=9, mtime=0)
 
 
-def burrtxt_assemblies(text: str, dims) -> list[np.ndarray]:
+def burrtxt_assemblies(text: str, dims, ids=None) -> list[np.ndarray]:
     """The assemblies that BurrTools' command-line solver printed (`burrTxt -s`,
     lib/print.cpp: per assembly a border line of one `+---+` box per z layer,
     then a row per y, each with the layer's x characters between `!`s; piece
     i of the problem is the letter chr(ord('a') + i), empty is a space), as
     (X, Y, Z) grids of piece numbers 1 + i, 0 empty, for a result shape of
-    `dims`. The shapes burrTxt prints first have a bounding box note after
-    their border line and are skipped. For tests and bench/count_bench.py."""
+    `dims`, or of the piece ids `ids` (problem piece i is ids[i]) when given.
+    The shapes burrTxt prints first have a bounding box note after their
+    border line and are skipped. For tests and bench/count_bench.py."""
     X, Y, Z = (int(v) for v in dims)
     border = " " + " ".join(["+" + "-" * X + "+"] * Z)
     row_form = re.compile(" " + " ".join([f"![^!]{{{X}}}!"] * Z))
@@ -251,7 +252,8 @@ def burrtxt_assemblies(text: str, dims) -> list[np.ndarray]:
                 start = 2 + z * (X + 3)  # " !" then X characters then "!"
                 for x, ch in enumerate(row[start : start + X]):
                     if ch != " ":
-                        g[x, y, z] = ord(ch) - ord("a") + 1
+                        k = ord(ch) - ord("a")
+                        g[x, y, z] = k + 1 if ids is None else ids[k]
         out.append(g)
         i += Y + 2
     return out

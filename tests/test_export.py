@@ -220,12 +220,7 @@ def test_burrtxt_solves_the_export(path, tmp_path):
         r = subprocess.run([burrtxt(), "-d", "-s", "-o", str(k), str(out)],
                            capture_output=True, text=True, timeout=300)  # fmt: skip
         assert r.returncode == 0, r.stderr
-        found = []
-        for g in burrtxt_assemblies(r.stdout, form.dims):
-            lab = np.zeros_like(g)
-            for i, pid in enumerate(ids):
-                lab[g == i + 1] = pid
-            found.append(lab)
+        found = burrtxt_assemblies(r.stdout, form.dims, ids)
         assert found, r.stdout[-500:]
         assert any(same_assembly(form.labels, lab, classes) for lab in found)
     r = subprocess.run([burrtxt(), "-x", "-o", "all", str(out)], capture_output=True, text=True)

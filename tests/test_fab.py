@@ -7,6 +7,7 @@ import manifold3d as m3
 import numpy as np
 import pytest
 import trimesh
+from engraving import engraved_image as _engraved
 
 from dissect.core import samples
 from dissect.core.errors import InputError
@@ -263,25 +264,9 @@ def _iou(a, b):
 
 
 def engraved_image(out, man, pc, piece, n=96):
-    """What the engraving looks like seen from outside its face: sample the
-    exported STL in the label frame (x = up x normal, y = up) at half depth."""
-    lab = pc["label"]
-    s, h = man["voxel_size_mm"], man["clearance_mm"] / 2
-    R = np.array(pc["orientation"]["rotation"], float)
-    mesh = trimesh.load(out / pc["file"])
-    lo, hi = np.full(3, h), (piece.voxels.max(0) + 1) * s - h
-    corners = np.array(
-        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
-    )
-    off = mesh.bounds[0] - (corners @ R.T).min(0)  # STL = R @ local + off
-    nrm = DIR_VECTORS[DIR_NAMES.index(lab["direction"])].astype(float)
-    up = DIR_VECTORS[DIR_NAMES.index(lab["up"])].astype(float)
-    right = np.cross(up, nrm)
-    centre = (np.array(lab["voxel"]) + 0.5 + 0.5 * nrm) * s - h * nrm
-    u = np.linspace(-0.9 * (s / 2 - h), 0.9 * (s / 2 - h), n)  # stay off the face edges
-    X, Y = np.meshgrid(u, -u)  # image row 0 = top = +up
-    pts = centre + X[..., None] * right + Y[..., None] * up - lab["depth_mm"] / 2 * nrm
-    return ~mesh.contains((pts.reshape(-1, 3) @ R.T + off)).reshape(n, n)
+    """What the engraving looks like seen from outside its face (tests/engraving.py)."""
+    s = man["voxel_size_mm"]
+    return _engraved(out / pc["file"], pc, piece.voxels, (s, s, s), man["clearance_mm"], n)
 
 
 @pytest.fixture(scope="module")

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from engraving import engraved_image
 
 from dissect.core.errors import InputError
-from dissect.core.grid import DIR_NAMES, DIR_VECTORS
 from dissect.core.puzzle import from_label_grids
 from dissect.fab import profiles
 from dissect.fab.fabparams import FabParams, settle
@@ -63,25 +63,9 @@ def _glyph_iou(img, text, mirror=False):
     return (a & b).sum() / (a | b).sum()
 
 
-def _engraving(out, pc, voxels, n=96):
+def _engraving(out, pc, voxels):
     """The piece's STL sampled on its label face at half the depth, seen from outside."""
-    lab = pc["label"]
-    pitch, h = np.array([S, S, T]), C / 2
-    R = np.array(pc["orientation"]["rotation"], float)
-    mesh = trimesh.load(out / pc["file"])
-    lo, hi = np.full(3, h), (voxels.max(0) + 1) * pitch - h
-    corners = np.array(
-        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
-    )
-    off = mesh.bounds[0] - (corners @ R.T).min(0)  # STL = R @ local + off
-    nrm = DIR_VECTORS[DIR_NAMES.index(lab["direction"])].astype(float)
-    up = DIR_VECTORS[DIR_NAMES.index(lab["up"])].astype(float)
-    right = np.cross(up, nrm)
-    centre = (np.array(lab["voxel"]) + 0.5 + 0.5 * nrm) * pitch - h * nrm
-    u = np.linspace(-0.9 * (S / 2 - h), 0.9 * (S / 2 - h), n)
-    X, Y = np.meshgrid(u, -u)  # image row 0 = +up
-    pts = centre + X[..., None] * right + Y[..., None] * up - lab["depth_mm"] / 2 * nrm
-    return ~mesh.contains(pts.reshape(-1, 3) @ R.T + off).reshape(n, n)
+    return engraved_image(out / pc["file"], pc, voxels, (S, S, T), C)
 
 
 def test_tiles_are_as_thick_as_asked_closed_and_labelled(runs):
