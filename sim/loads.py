@@ -14,7 +14,6 @@ import numpy as np
 from dissect.core.protocol import (
     Protocol,
     blanket_peak_g,
-    drop_required_g,
     footprint_mm2,
     form_mass_kg,
 )
@@ -53,6 +52,8 @@ def static_report(model: FormModel, tests) -> dict:
         mass = form_mass_kg(model.labels, model.voxel_mm, pr)
         area = footprint_mm2(model.labels, model.voxel_mm)
         rep["blanket_peak_g"] = float(round(blanket_peak_g(mass, area, pr), 2))
-        rep["drop_required_g"] = float(round(drop_required_g(mass, area, model.voxel_mm, pr), 2))
+        # every flat landing asks the same (static_loads computed it once)
+        need = next(np.linalg.norm(ld.load_g) for ld in loads if ld.name.startswith("drop-"))
+        rep["drop_required_g"] = float(round(float(need), 2))
     rep["shake_peak_g"] = float(round(_shake_peak_g(pr), 3))
     return rep
