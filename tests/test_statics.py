@@ -78,6 +78,28 @@ def test_a_column_on_a_floor_slides_or_tips():
     assert StaticCheck(g2, Material(voxel_mm=10.0)).capacity("table", (0, 0, 1)) == 0.0
 
 
+def test_floor_friction_resists_a_twist():
+    """A block whose centre of mass is not above the centre of its floor
+    faces: pushed sideways on a table, the push and the floor's friction make
+    a couple about z, which friction spread over the floor faces (at their
+    corners, as in the simulator) resists. It slides at mu, as any block on a
+    floor. (With one friction force at the faces' centre it held no sideways
+    load at all.)"""
+    g = np.zeros((3, 2, 2), np.int32)
+    g[:, 0, 0] = 1  # the floor faces: one row along x
+    g[:, :, 1] = 1  # the top overhangs it along +y: centre of mass at y = 0.83 voxel
+    sc = StaticCheck(g, Material(friction=0.25, voxel_mm=10.0))
+    for h in (0.1, 0.24):
+        for d in ((h, 0, -1), (-h, 0, -1)):
+            assert sc.holds(Load("push", "table", d))[0], d
+    assert not sc.holds(Load("push", "table", (0.26, 0, -1)))[0]
+    # along y no twist, but the overhang tips over the +y edge of the floor faces
+    # (centre of mass 0.17 voxel inside it, 1.17 voxels up: at 0.14 g)
+    assert sc.holds(Load("push", "table", (0, -0.2, -1)))[0]
+    assert sc.holds(Load("push", "table", (0, 0.13, -1)))[0]
+    assert not sc.holds(Load("push", "table", (0, 0.15, -1)))[0]
+
+
 def test_controls():
     mat = Material(voxel_mm=10.0)
     cups = samples.nested_cups_grid()

@@ -14,8 +14,9 @@ free piece, forces and torques. The contact forces are:
   corners of its convex hull, which is exact for rigid bodies;
 * on a **clamped** group, the snug fit's friction at its centre, within
   |t1| + |t2| <= mu * p * (its area), whatever its normal forces;
-* on the faces resting on a **floor**, Coulomb friction within
-  |t1| + |t2| <= mu * (their normal forces);
+* on the faces resting on a **floor**, Coulomb friction at each corner of
+  their hull within |t1| + |t2| <= mu * (that corner's normal force), as the
+  simulator's plane contacts (so it resists a twist about the normal);
 * no friction anywhere else.
 
 Why no Coulomb friction between pieces: a rigid programme can invent
@@ -139,7 +140,8 @@ def _on_floor(labels: np.ndarray, ids: list[int], direction: int, mat: Material)
     """The faces by which the form rests on a floor plane normal to
     `direction` (a DIR_NAMES index) when the load points along it: the faces
     of the voxels on the extreme layer, each piece's faces there one group
-    (normal forces at the hull of its faces, Coulomb friction at its centre)."""
+    (normal forces at the corners of the hull of its faces, each with Coulomb
+    friction within mu times its own normal force)."""
     from scipy.spatial import ConvexHull
 
     labels = np.asarray(labels)
@@ -170,14 +172,17 @@ def _on_floor(labels: np.ndarray, ids: list[int], direction: int, mat: Material)
         n_hi += [hi] * len(pts)
         n_axis += [ax] * len(pts)
         n_point.append(pts * s)
-        c = np.zeros(3)
-        c[ax] = plane
-        c[t] = uv.mean(0) + 0.5
-        f_lo.append(lo)
-        f_hi.append(hi)
-        f_axis.append(ax)
-        f_point.append(c * s)
-        f_pts.append(list(range(first, len(n_lo))))
+        # friction at each corner, within mu * that corner's normal force, as
+        # the simulator's plane contacts (sim/engine.py): friction spread over
+        # the patch resists a twist about the normal, one force at its centre
+        # cannot (a form whose centre of mass is not above its floor faces'
+        # centre then held no sideways load at all)
+        for k in range(len(pts)):
+            f_lo.append(lo)
+            f_hi.append(hi)
+            f_axis.append(ax)
+            f_point.append(pts[k] * s)
+            f_pts.append([first + k])
     return _Contacts(
         np.array(n_lo, int),
         np.array(n_hi, int),
