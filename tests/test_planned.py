@@ -199,3 +199,26 @@ def test_ball_radius_grows_with_the_pieces_and_stops_at_the_cap():
     # over 4 times the largest piece (1.4 M) up to M = 100
     r = BALL_RADIUS_MAX
     assert (2 * r + 1) * (2 * r * r + 2 * r + 3) // 3 == 575 >= 4 * 1.4 * 100
+
+
+def test_a_deleted_voxel_of_the_layer_a_form_stands_on_costs_more():
+    """The cost of the formula: a deleted voxel weighs its noticeability in
+    quarters, and one of a 3D form's lowest layer (its footprint) as
+    FOOT_WEIGHT fully noticeable voxels, so the footprint is the last to lose
+    voxels."""
+    from dissect.core.planar import rotations
+
+    a = np.zeros((4, 4, 3), bool)
+    a[:, :2, :] = True
+    a[:2, 2:, :] = True  # an L, 36 voxels
+    b = np.ones((3, 4, 3), bool)
+    inp = _models(a, b, 4)
+    plan = make_plan(a, b, 4, 5, np.random.default_rng(0), rotations=rotations(False))
+    f = planned.PlanFormula(inp.occ, inp.notice, plan.seeds, 2, 24, 5, 14)
+    want = 0
+    for g, notice, cand in zip(inp.occ, inp.notice, f.cand):
+        vox = np.argwhere(g)
+        w = np.maximum(np.rint(notice[tuple(vox.T)] * planned.NOTICE_STEPS), 1).astype(int)
+        w[vox[:, 2] == vox[:, 2].min()] = planned.NOTICE_STEPS * planned.FOOT_WEIGHT
+        want += sum(int(w[v]) for v in range(len(vox)) if cand[v] and notice[tuple(vox[v])] > 0)
+    assert planned.FOOT_WEIGHT > 1 and len(f.cost) == want

@@ -15,7 +15,8 @@ python-sat), placed by a global plan (design.plan: seed pairs in common chunks):
   piece j that is closer to s0: each piece is face-connected (and so its image);
   lo..hi voxels (the paper's [0.6 M, 1.4 M]);
 - a voxel of either model is in at most one piece, else it is deleted; deleted
-  noticeable voxels (N(v), section 5.1, counted in quarters) are the cost;
+  noticeable voxels (N(v), section 5.1, counted in quarters; a voxel of the
+  layer a 3D form stands on as FOOT_WEIGHT fully noticeable ones) are the cost;
 - per form, its own removal order and directions (puzzle.json lets the forms come
   apart differently): a piece leaving along d has no voxel of a later piece on its
   rays; one piece stays;
@@ -53,6 +54,12 @@ NOTICE_STEPS = 4  # N(v) in quarters: a fully noticeable voxel weighs 4
 # million clauses at radius 8 and no first puzzle in 600 s; 5.3 million at 7, a
 # first puzzle in 491 s; docs/solver.md).
 BALL_RADIUS_MAX = 7
+# A deleted voxel of the layer a form stands on (its lowest, +z up) costs this many
+# fully noticeable voxels, however little of it shows: deleting it narrows the
+# footprint, and a form whose centre of mass passes its footprint's edge under
+# 0.25 g sideways fails the static table shakes whatever the cut (docs/solver.md,
+# "The footprint").
+FOOT_WEIGHT = 4
 
 
 def ball(occ: np.ndarray, seed, radius: int) -> np.ndarray:
@@ -128,6 +135,7 @@ class PlanFormula(ClauseBuilder):
         self.cost: list[int] = []
         self.D: list = [None] * n  # per form: direction literals (m, 7), set by _order
         self.B: list = [None] * n  # per form: "a leaves before b" literals (m, m)
+        self.planar = planar
         for f in range(n):
             self._exclusive(f, notice[f])
         for f in range(n):
@@ -192,6 +200,9 @@ class PlanFormula(ClauseBuilder):
         nt = notice[tuple(self.vox[f].T)]
         w = np.rint(nt * NOTICE_STEPS).astype(int)
         w[(nt > 0) & (w == 0)] = 1
+        if not self.planar:  # the layer the form stands on (+z up)
+            z = self.vox[f][:, 2]
+            w[z == z.min()] = NOTICE_STEPS * FOOT_WEIGHT
         for v, c in enumerate(self.cand[f]):
             lits = [lit for _, lit in c]
             for a in range(len(lits)):
@@ -454,7 +465,7 @@ def solve(
         if progress:
             progress(
                 f.m,
-                f"first puzzle, noticeable deletions {cost / NOTICE_STEPS:.1f}" + _says(verdict),
+                f"first puzzle, deletion cost {cost / NOTICE_STEPS:.1f}" + _says(verdict),
             )
         t1 = time.perf_counter()
         tot = ITotalizer(lits=f.cost, ubound=len(f.cost), top_id=f.top) if f.cost else None
@@ -526,7 +537,7 @@ def solve(
                 stats.conflicts = int(s.accum_stats().get("conflicts", 0))
                 progress(
                     f.m,
-                    f"improving {step + 1}/{lns_steps}, noticeable deletions "
+                    f"improving {step + 1}/{lns_steps}, deletion cost "
                     f"{cost / NOTICE_STEPS:.1f}" + _says(verdict),
                 )
         stats.cost = cost
