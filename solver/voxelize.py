@@ -36,12 +36,14 @@ from scipy import ndimage
 
 from dissect.core.errors import InputError
 from dissect.core.grid import FACE6, boundary
+from dissect.solver.stance import stance_warning, table_failures
 from dissect.solver.upaxis import UpChoice, check_up, resolve_up, up_rotation
 
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
 SAMPLES_PER_AXIS = 4
 MIN_RES, MAX_RES = 4, 64
 MAX_AMBIGUOUS = 0.10  # share of inside centres with 0.25 < |w| < 0.75 we tolerate
+MAX_COUNT_DIFFERENCE = 0.05  # the voxel counts of the forms may differ by this share at most
 
 
 @dataclass
@@ -237,17 +239,18 @@ def _volume(mesh, oracle: InsideOracle, n: int = 64) -> float:
 # --------------------------------------------------------------- voxelizing
 
 
-def _classify(mesh, oracle: InsideOracle, pitch: float, offset: float = 0.0):
+def _classify(mesh, oracle: InsideOracle, pitch: float, offset: float = 0.0, lift: float = 0.0):
     """Centre-inside occupancy of the mesh at `pitch` on a grid centred on the
-    mesh's bounding box, shifted by `offset` voxels along (1, 1, 1).
-    Returns (occupancy, origin of voxel 0, ambiguous share)."""
+    mesh's bounding box, shifted by `offset` voxels along (1, 1, 1) and by
+    `lift` more along +z. Returns (occupancy, origin of voxel 0, ambiguous share)."""
     lo, hi = mesh.bounds
     centre = (lo + hi) / 2
     # One voxel of margin; box faces that are whole multiples of the pitch fall
     # on lattice planes. A shifted grid needs one more layer on top.
     n = np.ceil((hi - lo) / pitch - 1e-9).astype(int) + 2
     origin = centre - n * pitch / 2 + offset * pitch
-    dims = n + (1 if offset else 0)
+    origin[2] += lift * pitch
+    dims = n + (1 if offset else 0) + (np.array([0, 0, 2]) if lift else 0)
     axes = [origin[i] + (np.arange(dims[i]) + 0.5) * pitch for i in range(3)]
     pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
     w = oracle.winding(pts).reshape(tuple(dims))
@@ -291,6 +294,9 @@ def _model(name, info, oracle, pitch, occ, origin) -> VoxelModel:
     and transform are in the file's units."""
     occ, origin = _crop(occ, origin, pitch)
     N = _noticeability(occ, origin, pitch, oracle)
+    failures = table_failures(occ)
+    if failures:
+        info.warnings.append(stance_warning(name, failures))
     # file coords -> voxel coords: centre, scale to unit size, rotate up to +z,
     # shift to the grid, divide by pitch
     R = up_rotation(info.up.axis)
@@ -365,7 +371,7 @@ def voxelize_pair(
     # pitch p / s is the same as scaling it by s and voxelizing at p).
     s0 = (va / vb) ** (1.0 / 3.0)
     pitch = max(float(mesh_a.extents.max()), float(mesh_b.extents.max()) * s0) / resolution
-    occ_a, org_a, amb_a = _classify(mesh_a, oa, pitch)
+    occ_a, org_a, amb_a = _first_placement(mesh_a, oa, pitch)
     _check_inside(info_a, occ_a, amb_a)
     target = int(occ_a.sum())
     s, cnt, occ_b, org_b, amb_b, tried = _match_count(mesh_b, ob, pitch, s0, target)
@@ -375,11 +381,11 @@ def voxelize_pair(
         # B's count moves in coarse jumps (an axis-aligned cube has only k^3
         # voxels): scale A towards B's count instead and keep the closer pair.
         t2, cnt_a, occ_a2, org_a2, amb_a2, tried_a = _match_count(mesh_a, oa, pitch, 1.0, cnt)
-        tried += [(-a, o, c) for a, o, c in tried_a]  # negative scale marks A's search
+        tried += [(-a, o, f, c) for a, o, f, c in tried_a]  # negative scale marks A's search
         if abs(cnt_a - cnt) < abs(cnt - target) and amb_a2 <= MAX_AMBIGUOUS:
             t, target, occ_a, org_a = t2, cnt_a, occ_a2, org_a2
     diff = abs(cnt - target) / max(target, 1)
-    if diff > 0.05:
+    if diff > MAX_COUNT_DIFFERENCE:
         raise InputError(
             f"the voxel counts of {na} ({target}) and {nb} ({cnt}) differ by "
             f"{100 * diff:.1f}% at resolution {resolution}; raise `resolution`"
@@ -397,33 +403,79 @@ def voxelize_pair(
         "voxels": [ma.voxels, mb.voxels],
         "count_difference": diff,
         "count_search": [
-            [float(a) * (ab if a > 0 else 1.0), float(o), int(c)] for a, o, c in tried
+            [float(a) * (ab if a > 0 else 1.0), float(o), float(f), int(c)] for a, o, f, c in tried
         ],
     }
     return ma, mb, params
 
 
+# Grid placements (offset along (1, 1, 1), then along z: sub-voxel shifts of
+# the grid over the mesh) tried when the default one leaves a form that cannot
+# stand on a table (solver.stance): the xy and z half-voxel phases first.
+STANCE_PLACEMENTS = (
+    (0.5, 0.0),
+    (0.5, -0.5),
+    (0.0, 0.5),
+    (0.25, 0.0),
+    (0.75, 0.0),
+    (0.25, 0.5),
+    (0.75, -0.5),
+)
+
+
+def _first_placement(mesh, oracle, pitch):
+    """The first model's grid at `pitch`: the default placement, or, when its
+    form does not stand on a table (solver.stance) and another placement's
+    does, the first such one. Returns (occ, origin, ambiguity)."""
+    occ, org, amb = _classify(mesh, oracle, pitch)
+    if not (occ.any() and table_failures(occ)):
+        return occ, org, amb
+    for off, lift in STANCE_PLACEMENTS:
+        o2, g2, a2 = _classify(mesh, oracle, pitch, off, lift)
+        if o2.any() and not table_failures(o2):
+            return o2, g2, a2
+    return occ, org, amb
+
+
 def _match_count(mesh, oracle, pitch, s0, target, tolerance=0.005):
     """Fine-tune the scale s of the second model (voxelized at pitch / s) and
-    its sub-voxel grid offset so its voxel count approaches `target`.
+    its sub-voxel grid placement so its voxel count approaches `target`.
 
     Secant steps on s (count ~ s^3) come close; symmetric shapes change count
     in jumps of whole voxel shells, so the grid offset along (1, 1, 1) is then
-    tried at the best scales. Stops once within `tolerance` (0.5 %)."""
+    tried at the best scales. Stops once within `tolerance` (0.5 %). When the
+    form found does not stand on a table as one rigid body (solver.stance),
+    the other placements (STANCE_PLACEMENTS) are tried, each with its own
+    secant steps: a form that stands, with a count up to MAX_COUNT_DIFFERENCE
+    off, is preferred to one that does not (the caller then matches the other
+    models to its count); the first that stands within `tolerance` ends the
+    search.
+    Returns (scale, count, occ, origin, ambiguity, tried), tried holding
+    (scale, offset, lift, count) of every grid evaluated."""
     tried = []
-    best = None
+    best = None  # (scale, count, occ, origin, ambiguity, table loads failed or None)
 
-    def evaluate(s, off):
+    def within(cnt):
+        return abs(cnt - target) <= tolerance * target
+
+    def key(c):
+        diff = abs(c[1] - target)
+        return (1, 0, diff) if c[5] is None else (0, c[5], diff)
+
+    def evaluate(s, off, lift=0.0, stance=False):
         nonlocal best
-        occ, org, amb = _classify(mesh, oracle, pitch / s, off)
+        occ, org, amb = _classify(mesh, oracle, pitch / s, off, lift)
         cnt = int(occ.sum())
-        tried.append((s, off, cnt))
-        if best is None or abs(cnt - target) < abs(best[1] - target):
-            best = (s, cnt, occ, org, amb)
+        tried.append((s, off, lift, cnt))
+        near = abs(cnt - target) <= MAX_COUNT_DIFFERENCE * target
+        nfail = len(table_failures(occ)) if stance and near else None
+        cand = (s, cnt, occ, org, amb, nfail)
+        if best is None or key(cand) < key(best):
+            best = cand
         return cnt
 
     def done():
-        return abs(best[1] - target) <= tolerance * target
+        return within(best[1])
 
     s = s0
     for _ in range(5):
@@ -434,7 +486,7 @@ def _match_count(mesh, oracle, pitch, s0, target, tolerance=0.005):
     scales = sorted(
         {round(t[0], 12) for t in tried},
         key=lambda v: abs(
-            min((c for a, o, c in tried if round(a, 12) == v), key=lambda c: abs(c - target))
+            min((t[3] for t in tried if round(t[0], 12) == v), key=lambda c: abs(c - target))
             - target
         ),
     )[:2]
@@ -443,7 +495,22 @@ def _match_count(mesh, oracle, pitch, s0, target, tolerance=0.005):
             if done():
                 break
             evaluate(sc, off)
-    s, cnt, occ, org, amb = best
+    near = abs(best[1] - target) <= MAX_COUNT_DIFFERENCE * target
+    nfail = len(table_failures(best[2])) if near else 0
+    if nfail:
+        best = found = best[:5] + (nfail,)
+        for off, lift in STANCE_PLACEMENTS:
+            s = best[0]
+            for _ in range(4):
+                cnt = evaluate(s, off, lift, stance=True)
+                if within(cnt) or cnt == 0:
+                    break
+                s = s * (target / cnt) ** (1.0 / 3.0)
+            if best[5] == 0 and within(best[1]):
+                break
+        if best[5] >= found[5]:
+            best = found  # no placement stands better: the first match, as without the search
+    s, cnt, occ, org, amb, _ = best
     return s, cnt, occ, org, amb, tried
 
 
@@ -481,7 +548,7 @@ def voxelize_models(paths, resolution: int, *, ups, names=None) -> tuple[list[Vo
         _check_volume(info, v, m)
     s0 = [(vols[0] / v) ** (1.0 / 3.0) for v in vols]  # same volume as the first mesh
     pitch = max(float(m.extents.max()) * s for (m, _), s in zip(loaded, s0)) / resolution
-    occ, org, amb = _classify(loaded[0][0], oracles[0], pitch)
+    occ, org, amb = _first_placement(loaded[0][0], oracles[0], pitch)
     _check_inside(loaded[0][1], occ, amb)
 
     def matched(target, fixed):
@@ -509,7 +576,7 @@ def voxelize_models(paths, resolution: int, *, ups, names=None) -> tuple[list[Vo
         mesh, info = loaded[k]
         _check_inside(info, occ_k, amb_k)
         diff = abs(cnt - target) / max(target, 1)
-        if diff > 0.05:
+        if diff > MAX_COUNT_DIFFERENCE:
             raise InputError(
                 f"the voxel counts of {names[0]} ({res[0][1]}) and {names[k]} ({cnt}) differ by "
                 f"{100 * diff:.1f}% at resolution {resolution}; raise `resolution`"
@@ -517,7 +584,7 @@ def voxelize_models(paths, resolution: int, *, ups, names=None) -> tuple[list[Vo
         models.append(_model(names[k], info, oracles[k], pitch / sc, occ_k, org_k))
         unit = loaded[0][1].unit / info.unit
         scales.append(sc * unit)
-        tried.append([[float(a) * unit, float(o), int(c)] for a, o, c in t_k])
+        tried.append([[float(a) * unit, float(o), float(f), int(c)] for a, o, f, c in t_k])
     params = {
         "resolution": resolution,
         "pitch": pitch * loaded[0][1].unit,

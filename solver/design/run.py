@@ -128,6 +128,9 @@ def _finish(res: DesignResult, models, vparams: dict, params: Params, out_dir) -
     res.report["voxelization"] = vparams
     # 2D inputs (solver.planar_input) lie in the plane: no up axis to report
     res.report["up"] = [up_entry(m) for m in models if m.mesh.up is not None]
+    warnings = [w for m in models for w in m.mesh.warnings]
+    if warnings:  # repairs, and forms that cannot stand on a table (solver.stance)
+        res.report["warnings"] = warnings
     if res.puzzle is not None and "steadiness" not in res.report:
         res.report["steadiness"] = steadiness.summary(None)  # nothing checked: say so
     write_run(
