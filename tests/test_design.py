@@ -48,7 +48,7 @@ def test_design_valid_end_to_end(cli, tmp_path, meshes, pair, pieces, res):
     assert len(p.pieces) == pieces and len(p.forms) == 2
     assert all(f.original is not None for f in p.forms)
     report = json.loads((out / "report.json").read_text())
-    for key in ("parameters", "seconds", "piece_sizes", "appearance", "search"):
+    for key in ("parameters", "seconds", "piece_sizes", "piece_shape", "appearance", "search"):
         assert key in report
     assert set(report["search"]) >= {"candidates_generated", "rejected", "backtracks"}
     for a in report["appearance"]:

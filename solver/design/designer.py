@@ -14,6 +14,7 @@ import numpy as np
 
 from dissect.core.errors import InputError
 from dissect.core.grid import DIR_NAMES
+from dissect.core.piece_shape import shape_summary
 from dissect.core.progress import SearchProgress
 from dissect.core.protocol import Protocol
 from dissect.core.puzzle import Form, Piece, Placement, Puzzle, Step
@@ -215,6 +216,7 @@ def design_models(
             "mean": float(np.mean(sizes)),
             "all": sizes,
         },
+        piece_shape=shape_summary([p.voxels for p in puzzle.pieces]),
         appearance=[
             {"form": m.name, "before_postprocess": bf, "after_postprocess": af}
             for m, bf, af in zip(models, before, after)
