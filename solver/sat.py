@@ -9,6 +9,21 @@ from dissect.core.grid import DIR_VECTORS
 
 SOLVER = "cadical195"
 CHUNK_CONFLICTS = 5000  # conflicts per solver call between clock readings
+# CaDiCaL's `--sat` configuration (its config.cpp: stable mode only, less
+# elimination and subsumption effort), for formulas expected to have a model:
+# the planned design's first puzzle, sofa-chair seed 0, in 4235 conflicts and
+# 17 s against 36753 and 46 s with the defaults (docs/solver.md, "Speed")
+SAT_CONFIG = {"stabilizeonly": 1, "elimreleff": 10, "subsumereleff": 60}
+
+
+def sat_solver(clauses):
+    """A CaDiCaL solver (pysat) in the SAT_CONFIG configuration, holding `clauses`."""
+    from pysat.solvers import Solver
+
+    s = Solver(name=SOLVER)
+    s.solver.configure(SAT_CONFIG)
+    s.append_formula(clauses)
+    return s
 
 
 def face_neighbours(vox: np.ndarray, idx: np.ndarray) -> list[list[int]]:

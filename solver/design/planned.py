@@ -42,7 +42,7 @@ import numpy as np
 
 from dissect.core.grid import DIR_VECTORS, FACE6, ROTATIONS
 from dissect.core.progress import SearchProgress
-from dissect.solver.sat import CHUNK_CONFLICTS, SOLVER, ClauseBuilder
+from dissect.solver.sat import CHUNK_CONFLICTS, ClauseBuilder, sat_solver
 
 from .plan import SeedPair
 from .state import DELETED, EMPTY, Inputs, PieceRecord, State, Transform, gather
@@ -430,9 +430,8 @@ def solve(
     unsteady form's deficit rises. Either way a steady form is never traded
     for fewer holes."""
     from pysat.card import ITotalizer
-    from pysat.solvers import Solver
 
-    s = Solver(name=SOLVER, bootstrap_with=f.clauses)
+    s = sat_solver(f.clauses)
     try:
         # prefer voxels in pieces: first models then delete little
         s.set_phases([lit for j in range(f.m) for lit in f.piece_literals(j)])
