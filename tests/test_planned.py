@@ -222,3 +222,21 @@ def test_a_deleted_voxel_of_the_layer_a_form_stands_on_costs_more():
         w[vox[:, 2] == vox[:, 2].min()] = planned.NOTICE_STEPS * planned.FOOT_WEIGHT
         want += sum(int(w[v]) for v in range(len(vox)) if cand[v] and notice[tuple(vox[v])] > 0)
     assert planned.FOOT_WEIGHT > 1 and len(f.cost) == want
+
+
+def test_the_piece_nearest_a_voxel_no_ball_reaches_gets_a_wider_ball():
+    from dissect.solver.design.plan import SeedPair
+    from dissect.solver.design.state import Transform
+
+    bar = np.zeros((12, 1, 1), bool)
+    bar[:] = True  # voxels x = 0..11; seeds at x = 0 and x = 3, balls of radius 3
+    ident = Transform(np.eye(3, dtype=np.int64), np.zeros(3, dtype=np.int64))
+    seeds = [SeedPair((x, 0, 0), (x, 0, 0), ident, 0) for x in (0, 3)]
+    # x = 7, 8 are 4 and 5 from the second seed: its ball widens to 5 (extra 2);
+    # x = 9..11 stay out of reach, and the first piece keeps its radius
+    assert planned.reach_radii((bar, bar), seeds, 3, 2) == [3, 5]
+    assert planned.reach_radii((bar, bar), seeds, 3, 0) == [3, 3]
+    f = planned.PlanFormula((bar, bar), (bar * 1.0, bar * 1.0), seeds, 3, 1, 1, 12)
+    assert f.radii == [3, 3 + planned.REACH_EXTRA]
+    unreached = 12 - (3 + 3 + planned.REACH_EXTRA + 1)  # beyond x = 6 + REACH_EXTRA
+    assert [sum(not c for c in cf) for cf in f.cand] == [unreached, unreached]

@@ -60,6 +60,12 @@ BALL_RADIUS_MAX = 7
 # 0.25 g sideways fails the static table shakes whatever the cut (docs/solver.md,
 # "The footprint").
 FOOT_WEIGHT = 4
+# A voxel that no piece's ball reaches is deleted whatever the solver does; the
+# piece whose seed is nearest to it gets a ball up to this much wider (voxels).
+# The plan's seeds sit in the parts the shapes have in common, and a chair's or
+# a stool's feet were out of every ball: the chair fell over on what was left
+# (docs/solver.md, "Reach").
+REACH_EXTRA = 2
 
 
 def ball(occ: np.ndarray, seed, radius: int) -> np.ndarray:
@@ -103,6 +109,26 @@ def seed_rotations(
     return [c[3] for c in ranked[:count]]
 
 
+def reach_radii(occ, pairs: list[SeedPair], radius: int, extra: int) -> list[int]:
+    """Each piece's ball radius (voxels): `radius`, or wider, up to radius + extra,
+    for the piece whose seed is nearest (BFS within the form) to a voxel that no
+    piece's ball of `radius` reaches in some form; such a voxel would be deleted
+    whatever the solver does (a chair's feet, a stool's: the plan's seeds sit in
+    the parts the shapes have in common)."""
+    radii = [radius] * len(pairs)
+    far = np.iinfo(np.int64).max
+    for f, g in enumerate(occ):
+        g = np.asarray(g, bool)
+        d = np.stack([ball(g, p.voxels[f], radius + extra) for p in pairs])
+        d = np.where(d >= 0, d, far)
+        near = d.min(0)
+        for pos in np.argwhere(g & (near > radius) & (near < far)):
+            at = (slice(None),) + tuple(pos)
+            j = int(np.argmin(d[at]))
+            radii[j] = max(radii[j], int(near[tuple(pos)]))
+    return radii
+
+
 class PlanFormula(ClauseBuilder):
     """The formula of the module docstring; `planar` (dissect.core.planar): one voxel
     thick, +-x +-y only, their 6 pairs, 8 rotations (no static climb: it judges standing forms)."""
@@ -130,8 +156,9 @@ class PlanFormula(ClauseBuilder):
         self.cand = [[[] for _ in range(len(v))] for v in self.vox]
         self.options: list[list[list[Transform]]] = []  # [piece][model k - 1]: its rotations
         self.tvars: list[list[np.ndarray]] = []
+        self.radii = reach_radii(self.occ, pairs, radius, REACH_EXTRA)
         for j, pair in enumerate(pairs):
-            self._piece(j, pair, radius, rotations)
+            self._piece(j, pair, self.radii[j], rotations)
         self.cost: list[int] = []
         self.D: list = [None] * n  # per form: direction literals (m, 7), set by _order
         self.B: list = [None] * n  # per form: "a leaves before b" literals (m, m)
@@ -690,6 +717,8 @@ def design(
         r = radius + attempt
         f = PlanFormula(inp.occ, inp.notice, plan.seeds, r, pp.rotations, lo, hi, inp.planar)
         stats.variables, stats.clauses = f.top, len(f.clauses)
+        row["widened_balls"] = sum(q > r for q in f.radii)
+        row["unreachable_voxels"] = [sum(not c for c in cf) for cf in f.cand]
         stats.build_s = time.perf_counter() - t1
         tell(0, f"plan {attempt + 1}: solving ({stats.clauses} clauses)")
         try:
