@@ -39,7 +39,7 @@ def table_failures(occ: np.ndarray, protocol: Protocol | None = None) -> list[st
     if not lab.any():
         return []
     sc = StaticCheck(lab, p.material(NOMINAL_VOXEL_MM))
-    loads = [ld for ld in static_loads(lab, NOMINAL_VOXEL_MM, p, tests=("shake",))]
+    loads = static_loads(lab, NOMINAL_VOXEL_MM, p, tests=("shake",))
     return [ld.name for ld in loads if ld.support == "table" and not sc.holds(ld)[0]]
 
 

@@ -458,6 +458,9 @@ def _match_count(mesh, oracle, pitch, s0, target, tolerance=0.005):
     def within(cnt):
         return abs(cnt - target) <= tolerance * target
 
+    def near(cnt):  # close enough for a form that stands to beat one that does not
+        return abs(cnt - target) <= MAX_COUNT_DIFFERENCE * target
+
     def key(c):
         diff = abs(c[1] - target)
         return (1, 0, diff) if c[5] is None else (0, c[5], diff)
@@ -467,8 +470,7 @@ def _match_count(mesh, oracle, pitch, s0, target, tolerance=0.005):
         occ, org, amb = _classify(mesh, oracle, pitch / s, off, lift)
         cnt = int(occ.sum())
         tried.append((s, off, lift, cnt))
-        near = abs(cnt - target) <= MAX_COUNT_DIFFERENCE * target
-        nfail = len(table_failures(occ)) if stance and near else None
+        nfail = len(table_failures(occ)) if stance and near(cnt) else None
         cand = (s, cnt, occ, org, amb, nfail)
         if best is None or key(cand) < key(best):
             best = cand
@@ -495,8 +497,7 @@ def _match_count(mesh, oracle, pitch, s0, target, tolerance=0.005):
             if done():
                 break
             evaluate(sc, off)
-    near = abs(best[1] - target) <= MAX_COUNT_DIFFERENCE * target
-    nfail = len(table_failures(best[2])) if near else 0
+    nfail = len(table_failures(best[2])) if near(best[1]) else 0
     if nfail:
         best = found = best[:5] + (nfail,)
         for off, lift in STANCE_PLACEMENTS:

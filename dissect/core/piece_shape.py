@@ -23,8 +23,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
-from .grid import DIR_VECTORS
+from .grid import DIR_VECTORS, shift
 
 
 @dataclass(frozen=True)
@@ -49,25 +50,20 @@ class PieceShape:
 def _grid(vox: np.ndarray) -> np.ndarray:
     v = np.asarray(vox, dtype=np.int64)
     v = v - v.min(0)
-    g = np.zeros(tuple(v.max(0) + 3), dtype=bool)  # a layer of margin all round
-    g[tuple((v + 1).T)] = True
+    g = np.zeros(tuple(v.max(0) + 1), dtype=bool)
+    g[tuple(v.T)] = True
     return g
-
-
-def _shifted(g: np.ndarray, d: int) -> np.ndarray:
-    """s[p] = g[p + DIR_VECTORS[d]] (False beyond the grid, which has a margin)."""
-    return np.roll(g, -DIR_VECTORS[d], axis=(0, 1, 2))
 
 
 def piece_shape(vox: np.ndarray) -> PieceShape:
     """The shape numbers (module docstring) of a piece's (n, 3) voxels."""
     g = _grid(vox)
     n = int(g.sum())
-    faces = sum(int((g & ~_shifted(g, d)).sum()) for d in range(6))
+    faces = sum(int((g & ~shift(g, d, fill=False)).sum()) for d in range(6))
     best = None
     for d in range(6):
         ax, sign = d // 2, DIR_VECTORS[d][d // 2]
-        down = g & ~_shifted(g, d)  # faces pointing at the bed when d points down
+        down = g & ~shift(g, d, fill=False)  # faces pointing at the bed when d points down
         # the bed touches the piece's extreme layer along d
         coords = np.nonzero(g)[ax]
         bed = coords.max() if sign > 0 else coords.min()
@@ -78,13 +74,8 @@ def piece_shape(vox: np.ndarray) -> PieceShape:
         need = int((down & ~layer).sum())
         if best is None or need < best[0]:
             best = (need, d)
-    offsets = [(dx, dy, dz) for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)]
-    corner = np.ones_like(g)  # the 2x2x2 blocks of the piece, by their lowest corner
-    for o in offsets:
-        corner &= np.roll(g, tuple(-c for c in o), axis=(0, 1, 2))
-    block = np.zeros_like(g)  # voxels in some block
-    for o in offsets:
-        block |= np.roll(corner, o, axis=(0, 1, 2))
+    # the union of the 2x2x2 blocks inside the piece: its opening by a 2x2x2 cube
+    block = ndimage.binary_opening(g, structure=np.ones((2, 2, 2), bool))
     thin = int((g & ~block).sum())
     return PieceShape(n, faces, 6.0 * n ** (2.0 / 3.0) / faces, best[0], best[1], thin)
 
