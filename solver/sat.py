@@ -12,7 +12,8 @@ CHUNK_CONFLICTS = 5000  # conflicts per solver call between clock readings
 # CaDiCaL's `--sat` configuration (its config.cpp: stable mode only, less
 # elimination and subsumption effort), for formulas expected to have a model:
 # the planned design's first puzzle, sofa-chair seed 0, in 4235 conflicts and
-# 17 s against 36753 and 46 s with the defaults (docs/solver.md, "Speed")
+# 17 s against 36753 and 46 s with the defaults (docs/solver.md, "The first
+# puzzle's solver")
 SAT_CONFIG = {"stabilizeonly": 1, "elimreleff": 10, "subsumereleff": 60}
 
 
