@@ -56,3 +56,41 @@ def stance_warning(name: str, failures: list[str]) -> str:
         f"(fails {', '.join(failures)}); no puzzle of it can be steady on a table by the "
         f"static check (try another up axis or resolution)"
     )
+
+
+STANCE_DIRECTIONS = 16  # horizontal directions the support polygon is checked along
+
+
+def sideways_g(protocol: Protocol | None = None) -> float:
+    """The table's sideways load (g): its shake's peak, but no more than the
+    friction (beyond that the whole form slides, dissect.core.protocol)."""
+    from dissect.core.protocol import shake_peak_g
+
+    p = protocol or Protocol()
+    return min(shake_peak_g(p), p.friction)
+
+
+def support_sets(
+    occ: np.ndarray, sideways: float, directions: int = STANCE_DIRECTIONS
+) -> list[np.ndarray]:
+    """What keeps the form `occ` ((nx, ny, nz) bool, +z up) from tipping: for
+    each of `directions` horizontal unit vectors u, the voxels of its lowest
+    layer (rows of (x, y, z) indices) whose square on the table reaches at
+    least `sideways` h beyond the centre of mass along u (h: the centre of
+    mass's height above the table, voxels). A form whose kept lowest layer has
+    a voxel of every set has a support polygon holding the disc of radius
+    `sideways` h around the centre of mass (checked along the directions):
+    `sideways` g sideways at the centre of mass does not tip it. The centre of
+    mass is the whole form's, deletions aside."""
+    vox = np.argwhere(occ)
+    if not len(vox):
+        return []
+    com = vox.mean(0) + 0.5  # voxel centres
+    z0 = int(vox[:, 2].min())
+    h = com[2] - z0
+    feet = vox[vox[:, 2] == z0]
+    ang = 2 * np.pi * np.arange(directions) / directions
+    u = np.stack([np.cos(ang), np.sin(ang)], 1)
+    # the farthest corner of each foot square along u, from the centre of mass
+    reach = (feet[:, :2] + 0.5 - com[:2]) @ u.T + 0.5 * np.abs(u).sum(1)
+    return [feet[reach[:, k] >= sideways * h] for k in range(directions)]

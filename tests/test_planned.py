@@ -224,14 +224,20 @@ def test_a_deleted_voxel_of_the_layer_a_form_stands_on_costs_more():
     assert planned.FOOT_WEIGHT > 1 and len(f.cost) == want
 
 
-def test_the_piece_nearest_a_voxel_no_ball_reaches_gets_a_wider_ball():
+def _bar_seeds(at, axis=0):
+    """Seed pairs at positions `at` along `axis` of a one-voxel bar, the same voxel in both forms."""
     from dissect.solver.design.plan import SeedPair
     from dissect.solver.design.state import Transform
 
+    ident = Transform(np.eye(3, dtype=np.int64), np.zeros(3, dtype=np.int64))
+    pos = [tuple(x if ax == axis else 0 for ax in range(3)) for x in at]
+    return [SeedPair(p, p, ident, 0) for p in pos]
+
+
+def test_the_piece_nearest_a_voxel_no_ball_reaches_gets_a_wider_ball():
     bar = np.zeros((12, 1, 1), bool)
     bar[:] = True  # voxels x = 0..11; seeds at x = 0 and x = 3, balls of radius 3
-    ident = Transform(np.eye(3, dtype=np.int64), np.zeros(3, dtype=np.int64))
-    seeds = [SeedPair((x, 0, 0), (x, 0, 0), ident, 0) for x in (0, 3)]
+    seeds = _bar_seeds((0, 3))
     # x = 7, 8 are 4 and 5 from the second seed: its ball widens to 5 (extra 2);
     # x = 9..11 stay out of reach, and the first piece keeps its radius
     assert planned.reach_radii((bar, bar), seeds, 3, 2) == [3, 5]
@@ -240,3 +246,62 @@ def test_the_piece_nearest_a_voxel_no_ball_reaches_gets_a_wider_ball():
     assert f.radii == [3, 3 + planned.REACH_EXTRA]
     unreached = 12 - (3 + 3 + planned.REACH_EXTRA + 1)  # beyond x = 6 + REACH_EXTRA
     assert [sum(not c for c in cf) for cf in f.cand] == [unreached, unreached]
+
+
+def _l_and_box():
+    a = np.zeros((4, 4, 3), bool)
+    a[:, :2, :] = True
+    a[:2, 2:, :] = True  # an L, 36 voxels
+    return a, np.ones((3, 4, 3), bool)  # a box, 36 voxels
+
+
+def test_the_forms_stance_is_wished_for_and_kept():
+    """Both forms can stand within reach: the first puzzle has their stance
+    (a kept voxel of the lowest layer in every direction's support set) and
+    the improvement steps keep it."""
+    from dissect.solver.stance import sideways_g, support_sets
+
+    a, b = _l_and_box()
+    inp, state, report = _solved(a, b, 4, steps=20)
+    row = report["attempts"][-1]
+    assert row["stance"] == ["kept", "kept"] and row["standing"] == [0, 1]
+    for g, lab in zip((a, b), state.lab):
+        for feet in support_sets(g, sideways_g()):
+            assert (lab[tuple(feet.T)] > 0).any()
+
+
+def test_a_refuted_stance_is_dropped_and_the_design_goes_on():
+    """The way back: when no puzzle has a form's stance (here a clause that
+    forbids it), the first search drops the wish and still finds a puzzle."""
+    from dissect.core.planar import rotations
+
+    a, b = _l_and_box()
+    inp = _models(a, b, 4)
+    plan = make_plan(a, b, 4, 5, np.random.default_rng(0), rotations=rotations(False))
+    f = planned.PlanFormula(inp.occ, inp.notice, plan.seeds, 2, 8, 5, 14)
+    assert all(st is not None for st in f.stance)
+    f.clauses.append([-f.stance[1][0]])  # the box may not stand
+    stats = planned.SolveStats()
+    state = planned.solve(
+        f,
+        first_conflicts=20000,
+        lns_steps=5,
+        lns_pieces=3,
+        lns_conflicts=500,
+        patience=5,
+        rng=np.random.default_rng(0),
+        deadline=float("inf"),
+        stats=stats,
+    )
+    assert state is not None and stats.outcome == "puzzle"
+    assert stats.stance == ["kept", "refuted"] and 0 in stats.standing
+    assert 0 < stats.stance_conflicts <= stats.conflicts
+
+
+def test_a_form_that_cannot_stand_within_reach_has_no_stance_clauses():
+    """A one-voxel column tips whatever is kept: no wish for it."""
+    col = np.ones((1, 1, 8), bool)
+    f = planned.PlanFormula(
+        (col, col), (col * 1.0, col * 1.0), _bar_seeds((0, 4), axis=2), 4, 1, 1, 8
+    )
+    assert f.stance == [None, None]

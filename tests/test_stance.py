@@ -104,3 +104,21 @@ def test_design_warns_and_reports_a_form_that_cannot_stand(cli, tmp_path):
     report = out / ("report.json" if r.returncode == 0 else "partial/report.json")
     warnings = json.loads(report.read_text())["warnings"]
     assert [w for w in warnings if "rigid body" in w] == [line[0].split("warning: ", 1)[1]]
+
+
+def test_support_sets_of_a_slab_and_a_column():
+    """A 6x6 slab one voxel high stands on its rim along every direction (the
+    voxels near the centre of mass are in no set); a one-voxel column 8 high
+    has no voxel far enough out along any direction (it tips at 0.125 g)."""
+    from dissect.solver.stance import STANCE_DIRECTIONS, sideways_g, support_sets
+
+    slab = np.ones((6, 6, 1), bool)
+    sets = support_sets(slab, sideways_g())
+    assert len(sets) == STANCE_DIRECTIONS and all(len(s) for s in sets)
+    assert all(not ((s[:, 0] == 2) & (s[:, 1] == 2)).any() for s in sets[:1])  # +x: not the middle
+    column = np.ones((1, 1, 8), bool)
+    assert not any(len(s) for s in support_sets(column, sideways_g()))
+    post = np.zeros((4, 4, 3), bool)  # the slab on one corner post: nothing beyond +x +y
+    post[:, :, 2] = True
+    post[0, 0, :] = True
+    assert not len(support_sets(post, sideways_g())[2])  # u = (cos 45, sin 45)

@@ -22,7 +22,13 @@ python-sat), placed by a global plan (design.plan: seed pairs in common chunks):
   rays; one piece stays;
 - generalized interlocking (section 4) of both forms: for each of the 15 direction
   pairs the union of the blocking graphs is strongly connected (reachability from
-  piece 1 in every pair; the pair with both directions reversed gives the way back).
+  piece 1 in every pair; the pair with both directions reversed gives the way back);
+- per 3D form whose reachable lowest layer allows it, its stance (solver.stance):
+  along each of 16 horizontal directions some kept voxel of the lowest layer reaches
+  far enough beyond the centre of mass that the table's sideways shake does not tip
+  it. These clauses hang on one literal per form, which the first search assumes for
+  1/STANCE_SHARE of its conflicts (dropped when refuted or when they run out) and every
+  improvement step assumes while the puzzle stands: a wish with a way back.
 
 A model is a puzzle; `solve` finds one within a conflict budget, then improves it
 by large-neighbourhood steps: one piece and the pieces touching it (in either form)
@@ -165,6 +171,8 @@ class PlanFormula(ClauseBuilder):
         self.planar = planar
         for f in range(n):
             self._exclusive(f, notice[f])
+        # per form: (activation literal, [literals of a kept foot, per direction]) or None
+        self.stance = [None if planar else self._stance(f) for f in range(n)]
         for f in range(n):
             self._order(f)
             self._removal(f)
@@ -244,6 +252,29 @@ class PlanFormula(ClauseBuilder):
             for lit in lits:
                 self.add([-dl, -lit])
             self.cost += [dl] * int(w[v])
+
+    def _stance(self, f: int):
+        """Form f's stance clauses (the module docstring), switched on by a new
+        literal; None when even every reachable voxel of its lowest layer kept
+        would not give the stance (the T-rex on its two feet)."""
+        from dissect.solver.stance import sideways_g, support_sets
+
+        sets = support_sets(self.occ[f], sideways_g())
+        rows = []
+        for feet in sets:
+            ids = self.idx[f][tuple(feet.T)].tolist() if len(feet) else []
+            lits = [lit for v in ids for _, lit in self.cand[f][v]]
+            if not lits:
+                return None
+            rows.append(lits)
+        act = int(self.new(1)[0])
+        for lits in rows:
+            self.add([-act] + lits)
+        return act, rows
+
+    def stands(self, val: np.ndarray) -> list[int]:
+        """The activation literals of the forms that stand in model `val`."""
+        return [st[0] for st in self.stance if st and all(any(val[x] for x in r) for r in st[1])]
 
     # -- disassembly per form
     def _order(self, f: int):
@@ -393,6 +424,12 @@ class SolveStats:
     judged: int = 0  # candidates judged by the static check
     steadiness: dict = field(default_factory=dict)  # first and final Judgement, trajectory
     trajectory: list = field(default_factory=list)  # (step, cost) after each improvement
+    # per form, the first search's stance wish: "kept" (the first puzzle has
+    # it), "refuted" (no puzzle has), "budget" (its conflicts ran out first),
+    # "unreachable" (no voxels for it within reach, or a 2D form)
+    stance: list = field(default_factory=list)
+    stance_conflicts: int = 0  # conflicts when the wish was kept or dropped
+    standing: list = field(default_factory=list)  # forms whose final puzzle has the stance
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -413,6 +450,9 @@ class PlanProgress:
         return self.note
 
 
+# the first search wishes for the forms' stance for this fraction (1/STANCE_SHARE)
+# of its conflict budget, then goes on without it (docs/solver.md, "Stance")
+STANCE_SHARE = 16
 CONFLICTS_PER_STEP = 100  # a search step of the portfolio's "first" rule (design.portfolio)
 
 
@@ -464,19 +504,40 @@ def solve(
         s.set_phases([lit for j in range(f.m) for lit in f.piece_literals(j)])
         t0 = time.perf_counter()
         val = None
+        # the stance of the forms that can have it: wished for, with a way back
+        wish = [st[0] for st in f.stance if st]
+        form_of = {st[0]: k for k, st in enumerate(f.stance) if st}
+        stats.stance = ["unreachable" if st is None else "wished" for st in f.stance]
         while stats.conflicts < first_conflicts:
             if time.monotonic() > deadline:
                 raise Deadline()
+            if wish and stats.conflicts >= first_conflicts // STANCE_SHARE:
+                for a in wish:
+                    stats.stance[form_of[a]] = "budget"
+                wish = []
+                stats.stance_conflicts = stats.conflicts
             s.conf_budget(CHUNK_CONFLICTS)
-            res = s.solve_limited()
+            res = s.solve_limited(assumptions=wish)
             stats.conflicts = int(s.accum_stats().get("conflicts", 0))
             if progress and res is None:
                 progress(0, f"solving, {stats.conflicts} conflicts")
             if res is False:
-                stats.outcome = "unsatisfiable"
-                return None
+                core = set(s.get_core() or []) & set(wish)
+                if not core:
+                    stats.outcome = "unsatisfiable"
+                    return None
+                for a in core:  # no puzzle has these forms standing: go on without
+                    stats.stance[form_of[a]] = "refuted"
+                wish = [a for a in wish if a not in core]
+                if not wish:
+                    stats.stance_conflicts = stats.conflicts
+                continue
             if res:
                 val = _values(s.get_model(), f.top)
+                for a in wish:
+                    stats.stance[form_of[a]] = "kept"
+                if wish:
+                    stats.stance_conflicts = stats.conflicts
                 break
         stats.first_s = time.perf_counter() - t0
         if val is None:
@@ -530,7 +591,8 @@ def solve(
             ]
             limit = [-tot.rhs[bound]] if 0 <= bound < len(tot.rhs) else []
             s.conf_budget(lns_conflicts)
-            if bound >= 0 and s.solve_limited(assumptions=fixed + limit):
+            # a form that stands keeps standing
+            if bound >= 0 and s.solve_limited(assumptions=fixed + limit + f.stands(val)):
                 v2 = _values(s.get_model(), f.top)
                 c2 = int(v2[f.cost].sum())
                 s2 = f.decode(v2)
@@ -567,6 +629,7 @@ def solve(
                     f"{cost / NOTICE_STEPS:.1f}" + _says(verdict),
                 )
         stats.cost = cost
+        stats.standing = [form_of[a] for a in f.stands(val)]
         if verdict is not None:
             stats.steadiness["final"] = verdict.to_dict()
         stats.conflicts = int(s.accum_stats().get("conflicts", 0))
