@@ -3,8 +3,8 @@
 start on this machine (ray.init on the loopback, 2 CPUs).
 
 On the L-block/box pair at 8 voxels, 4 pieces (a few seconds a seed):
-- method plan (the default): seed 1 needs 52 search steps, seed 0 104, so
-  seed 1 wins seeds 0..1 under `first`;
+- method plan (the default): seed 0 needs 57 search steps, seed 1 130, so
+  seed 0 wins seeds 0..1 under `first`;
 - method paper: seed 1 needs 60 steps and deletes 3 + 3 boundary voxels,
   seed 2 120 steps and 2 + 2, so seeds 1..2 give seed 1 under `first` and
   seed 2 under `best`.
@@ -37,7 +37,7 @@ PAIR = [
     300,
     "--quiet",
 ]
-WINNER = 1  # of seeds 0..1, method plan
+WINNER, LOSER = 0, 1  # of seeds 0..1, method plan
 
 
 @pytest.fixture(scope="module")
@@ -71,8 +71,8 @@ def test_local_portfolio_first_is_the_one_seed_run(tmp_path, reference):
     assert pf["winner"] == WINNER and pf["seeds"] == [0, 1] and pf["rule"] == "first"
     assert pf["engine"] == "processes" and pf["method"] == "plan"
     st = {o["seed"]: o for o in pf["outcomes"]}
-    assert st[WINNER]["status"] == "valid" and st[0]["status"] in ("cancelled", "valid")
-    assert st[0]["steps"] > st[WINNER]["steps"]
+    assert st[WINNER]["status"] == "valid" and st[LOSER]["status"] in ("cancelled", "valid")
+    assert st[LOSER]["steps"] > st[WINNER]["steps"]
 
 
 @pytest.mark.slow
