@@ -193,12 +193,13 @@ def test_ball_radius_grows_with_the_pieces_and_stops_at_the_cap():
     from dissect.solver.design.planned import BALL_RADIUS_MAX, ball_radius
 
     # stool-dinosaur (M 17), sofa-chair (24), teapot-snail (41), duck-teapot (85)
-    assert [ball_radius(M) for M in (17.2, 23.6, 41.4, 85.5)] == [5, 6, 7, BALL_RADIUS_MAX]
-    assert BALL_RADIUS_MAX == 7 and ball_radius(1000) == 7
+    assert [ball_radius(M) for M in (5.0, 17.2, 23.6)] == [4, 5, 6]
+    assert ball_radius(41.4) == ball_radius(85.5) == BALL_RADIUS_MAX
+    assert BALL_RADIUS_MAX == 6 and ball_radius(1000) == 6
     # a ball of the cap's radius inside a solid: (2r + 1)(2r^2 + 2r + 3) / 3 voxels,
-    # over 4 times the largest piece (1.4 M) up to M = 100
+    # over 3 times the largest piece (1.4 M) up to M = 85
     r = BALL_RADIUS_MAX
-    assert (2 * r + 1) * (2 * r * r + 2 * r + 3) // 3 == 575 >= 4 * 1.4 * 100
+    assert (2 * r + 1) * (2 * r * r + 2 * r + 3) // 3 == 377 >= 3 * 1.4 * 85
 
 
 def test_a_deleted_voxel_of_the_layer_a_form_stands_on_costs_more():

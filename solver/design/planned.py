@@ -55,11 +55,12 @@ from .state import DELETED, EMPTY, Inputs, PieceRecord, State, Transform, gather
 
 NOTICE_STEPS = 4  # N(v) in quarters: a fully noticeable voxel weighs 4
 # The automatic ball radius grows with the piece size M but stops here: a ball of
-# radius 7 holds 575 voxels inside a solid, over 4 times the largest piece (1.4 M)
-# up to M = 100, and a wider one only grows the formula (duck-teapot, M = 85: 8.4
-# million clauses at radius 8 and no first puzzle in 600 s; 5.3 million at 7, a
-# first puzzle in 491 s; docs/solver.md).
-BALL_RADIUS_MAX = 7
+# radius 6 holds 377 voxels inside a solid, over 3 times the largest piece (1.4 M)
+# up to M = 85, and a wider one only grows the formula, so the first puzzle comes
+# later and fewer improvement steps fit (duck-teapot, M = 85: 8.4 million clauses
+# at radius 8 and no first puzzle in 600 s; bowl-bottle seed 1: 2.3 million at 7,
+# 1.8 at 6, first puzzle 143 s -> 77 s; docs/solver.md, "The ball radius").
+BALL_RADIUS_MAX = 6
 # A deleted voxel of the layer a form stands on (its lowest, +z up) costs this many
 # fully noticeable voxels, however little of it shows: deleting it narrows the
 # footprint, and a form whose centre of mass passes its footprint's edge under
