@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dissect.core.protocol import Protocol, static_loads
+from dissect.core.protocol import Protocol, static_loads, table_sideways_g
 from dissect.core.statics import StaticCheck
 
 NOMINAL_VOXEL_MM = 8.0  # any size gives the same verdicts for one rigid body
@@ -62,12 +62,10 @@ STANCE_DIRECTIONS = 16  # horizontal directions the support polygon is checked a
 
 
 def sideways_g(protocol: Protocol | None = None) -> float:
-    """The table's sideways load (g): its shake's peak, but no more than the
-    friction (beyond that the whole form slides, dissect.core.protocol)."""
-    from dissect.core.protocol import shake_peak_g
-
-    p = protocol or Protocol()
-    return min(shake_peak_g(p), p.friction)
+    """The table's sideways load (g) under `protocol` (the tests' protocol at its
+    defaults when None), as the static check's table loads use it
+    (dissect.core.protocol.table_sideways_g)."""
+    return table_sideways_g(protocol or Protocol())
 
 
 def support_sets(

@@ -72,6 +72,13 @@ def shake_peak_g(p: Protocol) -> float:
     return (2 * math.pi * p.shake_hz) ** 2 * p.shake_amplitude_mm / G_MM_S2
 
 
+def table_sideways_g(p: Protocol) -> float:
+    """The sideways load of the table's shake on a standing form, g: the shake's
+    peak, but no more than the friction (beyond that the whole form slides on
+    the table instead of loading its pieces further)."""
+    return min(shake_peak_g(p), p.friction)
+
+
 def footprint_mm2(labels, voxel_mm: float) -> float:
     """The mean face area of the form's bounding box: the area a blanket meets."""
     import numpy as np
@@ -169,7 +176,7 @@ def static_loads(labels, voxel_mm: float, p: Protocol, tests=("shake", "drop")) 
                 v = np.array([0.0, 0.0, -1.0])
                 v[ax] += sign * a
                 loads.append(Load(f"shake-held-{name}{'+' if sign > 0 else '-'}", "hand", tuple(v)))
-        h = min(a, p.friction)
+        h = table_sideways_g(p)
         for ax, name in enumerate("xyz"):
             for sign in (1, -1):
                 v = np.array([0.0, 0.0, -1.0])
