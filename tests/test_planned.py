@@ -202,6 +202,13 @@ def test_ball_radius_grows_with_the_pieces_and_stops_at_the_cap():
     assert (2 * r + 1) * (2 * r * r + 2 * r + 3) // 3 == 377 >= 3 * 1.4 * 85
 
 
+def _l_and_box():
+    a = np.zeros((4, 4, 3), bool)
+    a[:, :2, :] = True
+    a[:2, 2:, :] = True  # an L, 36 voxels
+    return a, np.ones((3, 4, 3), bool)  # a box, 36 voxels
+
+
 def test_a_deleted_voxel_of_the_layer_a_form_stands_on_costs_more():
     """The cost of the formula: a deleted voxel weighs its noticeability in
     quarters, and one of a 3D form's lowest layer (its footprint) as
@@ -209,10 +216,7 @@ def test_a_deleted_voxel_of_the_layer_a_form_stands_on_costs_more():
     voxels."""
     from dissect.core.planar import rotations
 
-    a = np.zeros((4, 4, 3), bool)
-    a[:, :2, :] = True
-    a[:2, 2:, :] = True  # an L, 36 voxels
-    b = np.ones((3, 4, 3), bool)
+    a, b = _l_and_box()
     inp = _models(a, b, 4)
     plan = make_plan(a, b, 4, 5, np.random.default_rng(0), rotations=rotations(False))
     f = planned.PlanFormula(inp.occ, inp.notice, plan.seeds, 2, 24, 5, 14)
@@ -247,13 +251,6 @@ def test_the_piece_nearest_a_voxel_no_ball_reaches_gets_a_wider_ball():
     assert f.radii == [3, 3 + planned.REACH_EXTRA]
     unreached = 12 - (3 + 3 + planned.REACH_EXTRA + 1)  # beyond x = 6 + REACH_EXTRA
     assert [sum(not c for c in cf) for cf in f.cand] == [unreached, unreached]
-
-
-def _l_and_box():
-    a = np.zeros((4, 4, 3), bool)
-    a[:, :2, :] = True
-    a[:2, 2:, :] = True  # an L, 36 voxels
-    return a, np.ones((3, 4, 3), bool)  # a box, 36 voxels
 
 
 def test_the_forms_stance_is_wished_for_and_kept():
