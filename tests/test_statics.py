@@ -128,3 +128,25 @@ def test_the_report_is_plain_data_and_the_same_each_time():
     assert a["steady"] and a["held_piece"] == 1
     assert set(a["hand_g"]) == set(a["landing_g"]) == {"+x", "-x", "+y", "-y", "+z", "-z"}
     assert jsonfmt.dumps(a) == jsonfmt.dumps(check(g, mat, loads))
+
+
+def test_carries_answers_what_holds_does_around_the_capacity():
+    from dissect.core.protocol import Protocol, static_loads
+
+    p = Protocol()
+    for grid in (
+        samples.nested_cups_grid(),
+        samples.caged_blocks_grid(1, 2, 2),
+        samples.slabs_grid(3),
+    ):
+        sc = StaticCheck(grid, p.material(8.0))
+        loads = static_loads(grid, 8.0, p)
+        fresh = StaticCheck(grid, p.material(8.0))  # no capacities cached: the programme itself
+        for ld in loads:
+            ok, cap = sc.holds(ld)
+            assert fresh.carries(ld) == ok
+            v = np.asarray(ld.load_g, float) / np.linalg.norm(ld.load_g)
+            if 0 < cap < LOAD_CAP_G:  # just below and above the capacity
+                for f, want in ((0.99, True), (1.01, False)):
+                    probe = StaticCheck(grid, p.material(8.0))
+                    assert probe.carries(Load("probe", ld.support, tuple(v * cap * f))) == want

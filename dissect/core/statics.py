@@ -339,6 +339,31 @@ def _max_load(prog: _Programme, u: np.ndarray) -> float:
     return out
 
 
+def _feasible(prog: _Programme, u: np.ndarray, lam: float) -> bool:
+    """Whether contact forces balance lam * m_i * u on every free piece: the
+    question `_max_load(prog, u) >= lam` answers, as a feasibility programme
+    (HiGHS stops at a first feasible point; about half the time of _max_load)."""
+    key = tuple(np.round(u, 12))
+    if key in prog.cache:
+        return prog.cache[key] >= lam
+    if lam > LOAD_CAP_G:
+        return False
+    nfree = len(prog.mass)
+    load = np.zeros(6 * nfree)
+    for k in range(3):
+        load[6 * np.arange(nfree) + k] = prog.mass * u[k] * lam
+    res = linprog(
+        np.zeros(prog.nvar),
+        A_ub=prog.A_ub if prog.A_ub.shape[0] else None,
+        b_ub=prog.b_ub if prog.A_ub.shape[0] else None,
+        A_eq=prog.A_eq,
+        b_eq=-load,
+        bounds=[(0, None)] * prog.nn + [(None, None)] * (prog.nvar - prog.nn),
+        method="highs",
+    )
+    return res.status == 0
+
+
 @dataclass(frozen=True)
 class Load:
     """One test of the static check: a support and a load vector (g) on every piece."""
@@ -395,6 +420,14 @@ class StaticCheck:
         floor at that side, the form free to turn as a whole meanwhile)."""
         u = np.asarray(direction, float)
         return _max_load(self._prog(support), u / np.linalg.norm(u))
+
+    def carries(self, load: Load) -> bool:
+        """holds(load)[0] without the capacity: a feasibility programme."""
+        v = np.asarray(load.load_g, float)
+        size = float(np.linalg.norm(v))
+        if size == 0:
+            return True
+        return _feasible(self._prog(load.support), v / size, size * (1 - 1e-9))
 
     def holds(self, load: Load) -> tuple[bool, float]:
         """(holds, capacity along the load's direction in g)."""

@@ -147,6 +147,15 @@ def judge(
                 lower += short
         if bounded and lower > reference.deficit + 1e-9:
             return REJECTED
+    if reference is not None and reference.deficit == 0:
+        # every form steady, and a candidate must stay so: ask only whether
+        # each load is carried (feasibility, about half the time of capacities)
+        for lab, ls in zip(forms, loads):
+            sc = StaticCheck(lab, p.material(voxel_mm))
+            if not all(sc.carries(ld) for ld in ls):
+                return REJECTED
+        weak = [weakest_g(lab, voxel_mm, p) for lab in forms]
+        return Judgement(0.0, tuple(0 for _ in forms), tuple(weak))
     deficit, failing, weak = 0.0, [], []
     for lab, ls in zip(forms, loads):
         sc = StaticCheck(lab, p.material(voxel_mm))
