@@ -163,3 +163,91 @@ def spent_conflicts(s, calls: int, chunk: int = CHUNK_CONFLICTS) -> int:
         return int(s.accum_stats().get("conflicts", 0))
     except NotImplementedError:  # solvers without statistics: an upper bound
         return calls * chunk
+
+
+def unary_count(
+    lits: list[tuple[int, int]], cap: int, top: int, up: bool, down: bool, guard: int = 0
+):
+    """A totalizer (Bailleux and Boufkhad 2003) of weighted literals (literal,
+    weight >= 1), its outputs cut at `cap`: out[k - 1] for "the true weights
+    sum to at least k", k = 1 .. min(cap, total weight). `up`: a sum forces its
+    outputs (as pysat's ITotalizer, for "at most" bounds); `down`: an output
+    forces its sum (for "at least" bounds). A literal of weight w is a leaf of
+    w outputs, all itself. With `guard`, every clause also holds -guard (off
+    while guard is false). Returns (out, clauses, the last variable used);
+    O(total weight * cap) clauses."""
+    blocks = []  # arrays of clauses of one length each
+
+    def emit(*cols):
+        n = len(cols[0])
+        if n:
+            head = [np.full(n, -guard)] if guard else []
+            blocks.append(np.stack(head + [np.broadcast_to(c, (n,)) for c in cols], axis=1))
+
+    def merge(a, b):
+        nonlocal top
+        p, q = len(a), len(b)
+        n = min(p + q, cap)
+        o = np.arange(top + 1, top + 1 + n, dtype=np.int64)
+        top += n
+        i, j = np.meshgrid(np.arange(p + 1), np.arange(q + 1), indexing="ij")
+        i, j = i.ravel(), j.ravel()
+        k = i + j
+        if up:  # a >= i and b >= j: o >= i + j
+            s = (k >= 1) & (k <= n)
+            for ci, cj in ((True, True), (True, False), (False, True)):
+                t = s & ((i > 0) == ci) & ((j > 0) == cj)
+                cols = ([-a[i[t] - 1]] if ci else []) + ([-b[j[t] - 1]] if cj else [])
+                emit(*cols, o[k[t] - 1])
+        if down:  # o >= i + j + 1: a > i or b > j
+            s = k + 1 <= n
+            for ci, cj in ((True, True), (True, False), (False, True)):
+                t = s & ((i < p) == ci) & ((j < q) == cj)
+                cols = ([a[i[t]]] if ci else []) + ([b[j[t]]] if cj else [])
+                emit(-o[k[t]], *cols)
+        return o
+
+    def build(lo, hi):
+        if hi - lo == 1:
+            return np.full(min(lits[lo][1], cap), lits[lo][0], dtype=np.int64)
+        mid = (lo + hi) // 2
+        return merge(build(lo, mid), build(mid, hi))
+
+    out = build(0, len(lits))[:cap].tolist() if lits else []
+    clauses = [c for blk in blocks for c in blk.tolist()]
+    return out, clauses, top
+
+
+def change_bound(
+    gains: list[tuple[int, int]],
+    losses: list[tuple[int, int]],
+    delta: int,
+    cap: int,
+    act: int,
+    top: int,
+) -> tuple[list[list[int]], int]:
+    """Clauses, switched on by literal `act`, for "the weight of the true
+    `gains` minus that of the true `losses` is at most `delta`, with at most
+    `cap` of gains" ((literal, weight) pairs). The planned design's
+    improvement step bounds the change of its deletion cost this way: gains are
+    the deletions a step may add (voxels its free pieces hold), losses those it
+    may undo (deleted voxels its free pieces can take); the rest of the cost is
+    fixed by the step's assumptions. Two totalizers of at most cap + 1
+    outputs, O((weight of gains and losses) * cap) clauses, where one
+    totalizer over the whole cost with an unbounded right-hand side (what it
+    replaces) had 30 million clauses on duck-teapot. Every clause carries -act,
+    so once `act` is made false for good the solver drops them all as
+    satisfied. Returns (clauses, the last variable used)."""
+    t = max(cap, delta, 0)
+    g, out, top = unary_count(gains, t + 1, top, up=True, down=False, guard=act)
+    lo, cl, top = unary_count(losses, max(t - delta, 0), top, up=False, down=True, guard=act)
+    out += cl
+    for i in range(0, min(t, len(g)) + 1):  # i gains need i - delta losses
+        k = i - delta
+        if k <= 0:
+            continue
+        c = [-g[i - 1]] if i else []
+        out.append([-act] + c + ([lo[k - 1]] if k <= len(lo) else []))
+    if len(g) > t:
+        out.append([-act, -g[t]])
+    return out, top

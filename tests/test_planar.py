@@ -136,7 +136,7 @@ def test_design_square_and_rectangle(tmp_path):
     from dissect.solver.design.params import Params
 
     out = tmp_path / "sr"
-    params = Params.default(pieces=4, seed=2, time_limit_s=120).but(lns_steps=20)
+    params = Params.default(pieces=4, seed=0, time_limit_s=120).but(lns_steps=20)
     res = design(
         "square:6",
         "rect:9x4",

@@ -48,7 +48,7 @@ import numpy as np
 
 from dissect.core.grid import DIR_VECTORS, FACE6, ROTATIONS
 from dissect.core.progress import SearchProgress
-from dissect.solver.sat import CHUNK_CONFLICTS, ClauseBuilder, sat_solver
+from dissect.solver.sat import CHUNK_CONFLICTS, ClauseBuilder, change_bound, sat_solver
 
 from .plan import SeedPair
 from .state import DELETED, EMPTY, Inputs, PieceRecord, State, Transform, gather
@@ -167,6 +167,8 @@ class PlanFormula(ClauseBuilder):
         for j, pair in enumerate(pairs):
             self._piece(j, pair, self.radii[j], rotations)
         self.cost: list[int] = []
+        # (deletion literal, its weight in cost, [(piece, literal)] that can take the voxel)
+        self.deletions: list[tuple[int, int, tuple[int, ...]]] = []
         self.D: list = [None] * n  # per form: direction literals (m, 7), set by _order
         self.B: list = [None] * n  # per form: "a leaves before b" literals (m, m)
         self.planar = planar
@@ -253,6 +255,7 @@ class PlanFormula(ClauseBuilder):
             for lit in lits:
                 self.add([-dl, -lit])
             self.cost += [dl] * int(w[v])
+            self.deletions.append((dl, int(w[v]), tuple(c)))
 
     def _stance(self, f: int):
         """Form f's stance clauses (the module docstring), switched on by a new
@@ -454,6 +457,12 @@ class PlanProgress:
 # the first search wishes for the forms' stance for this fraction (1/STANCE_SHARE)
 # of its conflict budget, then goes on without it (docs/solver.md, "Stance")
 STANCE_SHARE = 16
+# An improvement step may add this many cost units (quarters of a fully
+# noticeable voxel) of deletions beyond its net allowance, if it undoes more:
+# the bound on the step's change of cost (solver.sat.change_bound) takes about
+# (weight of its gains and losses) x (allowance + TRADE) clauses
+# (docs/solver.md, "The improvement step's bound")
+TRADE = 64
 CONFLICTS_PER_STEP = 100  # a search step of the portfolio's "first" rule (design.portfolio)
 
 
@@ -497,8 +506,6 @@ def solve(
     patience of their own: a step with fewer deletions is kept even if an
     unsteady form's deficit rises. Either way a steady form is never traded
     for fewer holes."""
-    from pysat.card import ITotalizer
-
     s = sat_solver(f.clauses)
     try:
         # prefer voxels in pieces: first models then delete little
@@ -556,9 +563,7 @@ def solve(
                 f"first puzzle, deletion cost {cost / NOTICE_STEPS:.1f}" + _says(verdict),
             )
         t1 = time.perf_counter()
-        tot = ITotalizer(lits=f.cost, ubound=len(f.cost), top_id=f.top) if f.cost else None
-        if tot is not None:
-            s.append_formula(tot.cnf.clauses)
+        top = f.top  # variables past the formula's: each step's bound
         last_gain = 0
         turned = False  # the climb has stalled: the steps work on the holes
         for step in range(lns_steps):
@@ -569,7 +574,7 @@ def solve(
             if unsteady and not turned and step - last_gain >= patience:
                 turned, last_gain = True, step
             climbing = unsteady and not turned
-            if step - last_gain >= patience or tot is None or (cost == 0 and not unsteady):
+            if step - last_gain >= patience or not f.cost or (cost == 0 and not unsteady):
                 break
             if time.monotonic() > deadline:
                 stats.stopped_by_deadline = True
@@ -590,11 +595,28 @@ def solve(
                 if j + 1 not in free
                 for lit in f.piece_literals(j)
             ]
-            limit = [-tot.rhs[bound]] if 0 <= bound < len(tot.rhs) else []
+            # the cost outside the free pieces' reach is fixed: bound its change
+            # the deletions it may add: voxels a free piece holds; undo: deleted
+            # voxels a free piece can take (a fixed piece's voxels stay kept)
+            gains, losses = [], []
+            for dl, w, can in f.deletions:
+                if val[dl]:
+                    if any(j + 1 in free for j, _ in can):
+                        losses.append((-dl, w))
+                elif any(j + 1 in free and val[lit] for j, lit in can):
+                    gains.append((dl, w))
+            delta = bound - cost
+            top += 1
+            act = top
+            bound_clauses, top = change_bound(gains, losses, delta, max(delta, 0) + TRADE, act, top)
+            s.append_formula(bound_clauses)
             s.conf_budget(lns_conflicts)
             # a form that stands keeps standing
-            if bound >= 0 and s.solve_limited(assumptions=fixed + limit + f.stands(val)):
-                v2 = _values(s.get_model(), f.top)
+            found = bound >= 0 and s.solve_limited(assumptions=fixed + [act] + f.stands(val))
+            model = s.get_model() if found else None
+            s.add_clause([-act])  # this step's bound, satisfied for good
+            if found:
+                v2 = _values(model, f.top)
                 c2 = int(v2[f.cost].sum())
                 s2 = f.decode(v2)
                 better = c2 < cost
