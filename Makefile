@@ -35,7 +35,7 @@ sync-test: $(UV)
 
 demo: sync
 	$(BIN)/dissect build examples/lblock.stl examples/box.stl --pieces 12 --resolution 10 \
-		--seed 4 --printer prusa-mk4 --voxel-size 8 -o out/demo
+		--seed 0 --printer prusa-mk4 --voxel-size 8 -o out/demo
 
 # uv.lock must agree with pyproject.toml, and the installed set must be consistent
 check-lock: $(UV)
