@@ -23,14 +23,13 @@ def test_unary_count_outputs_follow_the_count_both_ways():
         ]
         cap = int(rng.integers(1, 10))
         out, up, top = unary_count(lits, cap, n, up=True, down=False)
-        _, down, _ = unary_count(lits, cap, n, up=False, down=True)
+        out_d, down, _ = unary_count(lits, cap, n, up=False, down=True)
         assert len(out) == min(cap, sum(w for _, w in lits)) and top >= n
         for bits, assume in _models(n):
             count = sum(w * bits[v - 1] for v, w in lits)
             for k, o in enumerate(out, start=1):
                 with Solver(name=SOLVER, bootstrap_with=up) as s:  # a count forces its outputs
                     assert s.solve(assumptions=assume + [-o]) == (count < k)
-            out_d = unary_count(lits, cap, n, up=False, down=True)[0]
             for k, o in enumerate(out_d, start=1):
                 with Solver(name=SOLVER, bootstrap_with=down) as s:  # an output forces its count
                     assert s.solve(assumptions=assume + [o]) == (count >= k)

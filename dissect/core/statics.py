@@ -310,21 +310,32 @@ def inertia_tensors(labels: np.ndarray, ids: list[int], voxel_mm: float, density
     return np.array(out)
 
 
+def _load_column(prog: _Programme, u: np.ndarray) -> np.ndarray:
+    """The inertial load m_i * u of every free piece, as the equilibrium rows hold it."""
+    nfree = len(prog.mass)
+    load = np.zeros(6 * nfree)
+    for k in range(3):
+        load[6 * np.arange(nfree) + k] = prog.mass * u[k]
+    return load
+
+
+def _force_bounds(prog: _Programme) -> list:
+    """Normal forces push (>= 0); friction and spin variables take either sign."""
+    return [(0, None)] * prog.nn + [(None, None)] * (prog.nvar - prog.nn)
+
+
 def _max_load(prog: _Programme, u: np.ndarray) -> float:
     """The largest lambda (g, at most LOAD_CAP_G) with contact forces balancing
     lambda * m_i * u on every free piece."""
     key = tuple(np.round(u, 12))
     if key in prog.cache:
         return prog.cache[key]
-    nfree = len(prog.mass)
-    load = np.zeros(6 * nfree)
-    for k in range(3):
-        load[6 * np.arange(nfree) + k] = prog.mass * u[k]
+    load = _load_column(prog, u)
     A = hstack([prog.A_eq, csr_matrix(load.reshape(-1, 1))], format="csr")
     A_ub = hstack([prog.A_ub, csr_matrix((prog.A_ub.shape[0], 1))], format="csr")
     c = np.zeros(prog.nvar + 1)
     c[-1] = -1.0
-    bounds = [(0, None)] * prog.nn + [(None, None)] * (prog.nvar - prog.nn) + [(0, LOAD_CAP_G)]
+    bounds = _force_bounds(prog) + [(0, LOAD_CAP_G)]
     res = linprog(
         c,
         A_ub=A_ub if A_ub.shape[0] else None,
@@ -348,17 +359,13 @@ def _feasible(prog: _Programme, u: np.ndarray, lam: float) -> bool:
         return prog.cache[key] >= lam
     if lam > LOAD_CAP_G:
         return False
-    nfree = len(prog.mass)
-    load = np.zeros(6 * nfree)
-    for k in range(3):
-        load[6 * np.arange(nfree) + k] = prog.mass * u[k] * lam
     res = linprog(
         np.zeros(prog.nvar),
         A_ub=prog.A_ub if prog.A_ub.shape[0] else None,
         b_ub=prog.b_ub if prog.A_ub.shape[0] else None,
         A_eq=prog.A_eq,
-        b_eq=-load,
-        bounds=[(0, None)] * prog.nn + [(None, None)] * (prog.nvar - prog.nn),
+        b_eq=-lam * _load_column(prog, u),
+        bounds=_force_bounds(prog),
         method="highs",
     )
     return res.status == 0

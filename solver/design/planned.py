@@ -168,7 +168,7 @@ class PlanFormula(ClauseBuilder):
             self._piece(j, pair, self.radii[j], rotations)
         self.cost: list[int] = []
         # (deletion literal, its weight in cost, [(piece, literal)] that can take the voxel)
-        self.deletions: list[tuple[int, int, tuple[int, ...]]] = []
+        self.deletions: list[tuple[int, int, tuple[tuple[int, int], ...]]] = []
         self.D: list = [None] * n  # per form: direction literals (m, 7), set by _order
         self.B: list = [None] * n  # per form: "a leaves before b" literals (m, m)
         self.planar = planar
@@ -595,9 +595,8 @@ def solve(
                 if j + 1 not in free
                 for lit in f.piece_literals(j)
             ]
-            # the cost outside the free pieces' reach is fixed: bound its change
-            # the deletions it may add: voxels a free piece holds; undo: deleted
-            # voxels a free piece can take (a fixed piece's voxels stay kept)
+            # only the free pieces change the cost: they may delete voxels they
+            # hold (gains) and take deleted ones (losses); bound the difference
             gains, losses = [], []
             for dl, w, can in f.deletions:
                 if val[dl]:
